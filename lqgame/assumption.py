@@ -60,7 +60,9 @@ class AssumptionReport:
     Attributes
     ----------
     stabilizable : bool
-        ``(A, [B1 B2])`` is stabilizable (necessary for any stabilizing pair).
+        ``(A, [B1 B2])`` is stabilizable (necessary for any stabilizing pair): True when the GARE
+        has a stabilizing solution (its closed loop is a stabilizing pair), otherwise decided by
+        the PBH test (:func:`lqgame.linalg.is_stabilizable`).
     has_stabilizing_solution : bool
         The GARE has a stabilizing solution.
     gare : GARESolution or None
@@ -209,12 +211,14 @@ def assumption_report(game: LQGame) -> AssumptionReport:
     ('nash', ('L', 'K'))
     """
     user, game = game, game.folded()
-    stabilizable = is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
     try:
         gare = solve_gare(user)
     except AssumptionError as exc:
+        stabilizable = is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
         why = str(exc) if stabilizable else "(A, [B1 B2]) is not stabilizable; " + str(exc)
         return _failed(stabilizable, None, why)
+    # the GARE's closed loop A - B1K* - B2L* is Schur (certified by its solve): a stabilizing pair exists
+    stabilizable = True
     X = gare.X
     with np.errstate(over="ignore", invalid="ignore"):
         products = (game.B1.T @ X @ game.B1, game.B2.T @ X @ game.B2, game.B1.T @ X @ game.B2)

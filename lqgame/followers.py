@@ -576,8 +576,8 @@ def _first_iterate(
     return start, M0, first
 
 
-def _exact_response(game: LQGame, L: np.ndarray, callback) -> BestResponse:
-    sol = solve_follower_riccati(game, L)
+def _exact_response(game: LQGame, L: np.ndarray, callback, warm_start, spectrum: bool) -> BestResponse:
+    sol = solve_follower_riccati(game, L, warm_start=warm_start, spectrum=spectrum)
     value = float(np.sum(sol.X * game.Sigma))
     if callback is not None:
         callback(
@@ -632,22 +632,31 @@ def respond(
     method, tol, max_iter, step, callback
         As in :func:`best_response`.
     warm_start : (m1, n) ndarray, optional
-        First iterate of a policy iteration, used when it is stabilizing.
+        First iterate of a policy iteration, used when it is stabilizing; for ``"exact"``, the gain
+        Hewer's iteration starts from (:func:`lqgame.solve_follower_riccati`).
     warm_X : (n, n) ndarray, optional
         The value matrix ``X(warm_start, L)``, when the caller already knows it (and so
         knows the warm start is stabilizing); it saves the first solve.
     fallback_start : (m1, n) ndarray, optional
         Tried when ``warm_start`` is not stabilizing, before zero.
     spectrum : bool
-        Compute the closed-loop eigenvalues of an iterative follower's answer (False leaves
-        ``closed_loop_eigenvalues`` None, for a caller that computes them only where needed).
+        Compute the closed-loop eigenvalues of the answer (False leaves ``closed_loop_eigenvalues``
+        None, or whatever the exact follower's stability check computed anyway, for a caller that
+        computes them only where needed).
 
     Returns
     -------
     BestResponse
     """
     if method == "exact":
-        return _exact_response(game, L, callback)
+        starts = []
+        for name, K0 in (("warm_start", warm_start), ("fallback_start", fallback_start)):
+            if K0 is not None:
+                K0 = np.asarray(K0, dtype=float)
+                if K0.shape != (game.m1, game.n):
+                    raise InvalidOptionError(f"{name}: expected shape {(game.m1, game.n)}; found {K0.shape}")
+                starts.append(K0)
+        return _exact_response(game, L, callback, starts, spectrum)
     problem = _problem(game, L)
     start, M0, first = _first_iterate(problem, warm_start, warm_X, fallback_start)
     return _policy_iteration(
@@ -697,6 +706,8 @@ def best_response(
     warm_start : ndarray, optional
         First iterate of a policy iteration. Used when it is stabilizing for
         the follower's system; otherwise an LQR gain is used (reported in ``start``).
+        For ``"exact"``, where Hewer's iteration starts (the direct solve when it is not
+        stabilizing); the answer is the same.
     tol : float
         Relative stopping tolerance on ``U`` (see the module docstring).
     max_iter : int

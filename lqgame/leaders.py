@@ -29,14 +29,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.optimize as sopt
 
 from .errors import AssumptionError
 from .followers import BestResponse
 from .game import LQGame
-from .linalg import max_eig, min_eig, solve_state_lyapunov, symmetric_eig_extremes, symmetrize, term_magnitude
-from .policy import O_matrix
+from .linalg import (
+    max_eig,
+    min_eig,
+    solve_positive,
+    solve_state_lyapunov,
+    symmetric_eig_extremes,
+    symmetrize,
+    term_magnitude,
+)
+from .policy import curvature
 
 __all__ = [
     "LEADERS",
@@ -91,13 +98,12 @@ class LeaderState:
         self.follower_tol = follower_tol
         self.K, self.X, self.value = response.gain, response.X, response.value
         self.A_cl = game.A - game.B1 @ self.K - game.B2 @ L
-        R2L = game.R2 @ L
-        BXA = game.B2.T @ self.X @ self.A_cl
-        self.V = -R2L - BXA
+        B2X = game.B2.T @ self.X
+        self.V = -(game.R2 @ L) - B2X @ self.A_cl
         # the size of the terms V sums, not of V's two parts: where they cancel (a heavy R2 against a
         # small L, as on COMPleib's H-infinity games) the parts' norms would put V's rounding above tol
         self.scale = term_magnitude(game.R2, L) + term_magnitude(game.B2.T, self.X, self.A_cl)
-        self.O = O_matrix(game, self.X, "L")
+        self.O = curvature(game, self.X, B2X)
         self.O_min, self.O_max = symmetric_eig_extremes(self.O)
         self._Y = None
         self.eigenvalues = response.closed_loop_eigenvalues
@@ -141,7 +147,7 @@ def _natural_gradient(state, eta):
 
 
 def _quasi_newton(state, eta):
-    return state.L + 2.0 * eta * sla.solve(state.O, state.V, assume_a="pos")
+    return state.L + 2.0 * eta * solve_positive(state.O, state.V)
 
 
 def _gradient(state, eta):

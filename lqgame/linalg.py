@@ -30,6 +30,10 @@ __all__ = [
     "solve_value_lyapunov",
     "solve_state_lyapunov",
     "try_value_lyapunov",
+    "schur_bound",
+    "solve_symmetric",
+    "solve_positive",
+    "closed_loop_certificate",
     "symmetric_eig_extremes",
     "min_eig",
     "max_eig",
@@ -140,24 +144,25 @@ def _stein_sum(a: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float, float] 
     """
     X = np.array(q, dtype=float)  # a copy: updated in place
     P = a
-    growth = 0.0
+    peak = 0.0  # max_j ||P_j||_F^2
+    # squared norms (vdot) throughout: a Frobenius norm call costs as much as a product on small matrices
     with np.errstate(over="ignore", invalid="ignore"):  # overflow means instability: reported as None
-        for j in range(MAX_DOUBLINGS):
-            nrm = float(np.linalg.norm(P))
-            if not nrm < DOUBLING_GROWTH:  # also catches NaN
+        for j in range(MAX_DOUBLINGS):  # noqa: B007 - j gives the bound after the loop
+            nrm2 = float(np.vdot(P, P))
+            if not nrm2 < DOUBLING_GROWTH * DOUBLING_GROWTH:  # also catches NaN
                 return None
-            growth = max(growth, nrm)
-            if nrm * nrm <= DOUBLING_TAIL:  # the tail P X P' is already negligible
-                if not np.all(np.isfinite(X)):
-                    return None
-                return symmetrize(X), nrm ** (0.5**j), growth
+            peak = max(peak, nrm2)
+            if nrm2 <= DOUBLING_TAIL:  # the tail P X P' is already negligible
+                break
             X += P @ X @ P.T
-            if nrm**4 <= DOUBLING_TAIL:
-                if not np.all(np.isfinite(X)):
-                    return None
-                return symmetrize(X), nrm ** (0.5**j), growth
+            if nrm2 * nrm2 <= DOUBLING_TAIL:
+                break
             P = P @ P
-    return None
+        else:
+            return None
+        if not np.isfinite(X).all():
+            return None
+    return symmetrize(X), nrm2 ** (0.5 ** (j + 1)), peak**0.5
 
 
 def _solve_stein_bartels_stewart(a: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -269,6 +274,89 @@ def solve_state_lyapunov(A_cl: np.ndarray, Sigma: np.ndarray) -> np.ndarray:
     positive definite when ``Sigma`` is.
     """
     return _solve_stein(A_cl, Sigma)
+
+
+#: up to this dimension an eigenvalue decomposition is cheaper than the squarings of :func:`schur_bound`
+EIG_CERTIFICATE_MAX_N = 24
+
+
+def schur_bound(a: np.ndarray) -> float | None:
+    """An upper bound below 1 on the spectral radius of ``a`` by repeated squaring, or None.
+
+    ``rho(a)^(2^j) = rho(a^(2^j)) <= ||a^(2^j)||_F``, so the first ``j`` with ``||a^(2^j)||_F < 1``
+    proves ``rho(a) <= ||a^(2^j)||_F^(1/2^j) < 1``: one matrix product a step, about
+    ``log2(log ||a^k||_max / -log rho)`` steps. None when no power fell below 1 within
+    :data:`MAX_DOUBLINGS` squarings or a power grew beyond :data:`DOUBLING_GROWTH` (the caller then
+    decides with the eigenvalues).
+    """
+    P = a
+    with np.errstate(over="ignore", invalid="ignore"):
+        for j in range(MAX_DOUBLINGS):
+            nrm = float(np.linalg.norm(P))
+            if nrm < 1.0:
+                return nrm ** (0.5**j)
+            if not nrm < DOUBLING_GROWTH:  # also catches NaN
+                return None
+            P = P @ P
+    return None
+
+
+def closed_loop_certificate(A_cl: np.ndarray, spectrum: bool = True) -> tuple[np.ndarray | None, float]:
+    """``(eigenvalues, rho)`` of a closed loop, or ``(None, bound)`` when a cheaper certificate suffices.
+
+    With ``spectrum=False`` and ``n`` above :data:`EIG_CERTIFICATE_MAX_N`, stability is decided by
+    :func:`schur_bound` (``bound < 1``), and by the eigenvalues only where it is inconclusive; otherwise
+    the eigenvalues are computed and ``rho`` is their largest modulus. ``rho >= 1`` means not Schur.
+    """
+    if not spectrum and A_cl.shape[0] > EIG_CERTIFICATE_MAX_N:
+        bound = schur_bound(A_cl)
+        if bound is not None:
+            return None, bound
+    eig = eigenvalues(A_cl)
+    return eig, float(np.max(np.abs(eig)))
+
+
+def solve_symmetric(E: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Solve ``E Z = F`` for a symmetric nonsingular ``E`` (symmetric indefinite factorization, LAPACK ?sysv).
+
+    What ``scipy.linalg.solve(E, F, assume_a="sym")`` computes, without its argument checks and
+    condition estimate (a few microseconds instead of about twenty on the small ``m x m`` systems of the
+    gains); a 1 x 1 ``E`` divides. Only the upper triangle of ``E`` is read.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``E`` is exactly singular.
+    """
+    if E.shape == (1, 1):
+        if E[0, 0] == 0:
+            raise np.linalg.LinAlgError("A singular matrix detected.")
+        return F / E
+    _, _, Z, info = sla.lapack.dsysv(E, F)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"the symmetric system is singular or invalid (LAPACK dsysv info {info})")
+    return Z
+
+
+def solve_positive(O: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """Solve ``O Z = V`` for a symmetric positive definite ``O`` (Cholesky, LAPACK ?posv).
+
+    What ``scipy.linalg.solve(O, V, assume_a="pos")`` computes, without its argument checks; a 1 x 1
+    ``O`` divides.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``O`` is not positive definite.
+    """
+    if O.shape == (1, 1):
+        if not O[0, 0] > 0:
+            raise np.linalg.LinAlgError("the matrix is not positive definite")
+        return V / O
+    _, Z, info = sla.lapack.dposv(O, V)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"the matrix is not positive definite (LAPACK dposv info {info})")
+    return Z
 
 
 def symmetric_eig_extremes(M: np.ndarray) -> tuple[float, float]:

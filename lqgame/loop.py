@@ -127,11 +127,10 @@ class LeaderLoop:
         warm = fallback = None
         if previous is not None:
             warm = previous.K
-            if opts.adaptive:
-                try:  # the follower's Hewer step at the new L from the previous value matrix
-                    warm, fallback = best_response_gain(self.work, L, previous.X), previous.K
-                except (np.linalg.LinAlgError, ValueError):
-                    pass
+            try:  # the follower's Hewer step at the new L from the previous value matrix: one step ahead
+                warm, fallback = best_response_gain(self.work, L, previous.X), previous.K
+            except (np.linalg.LinAlgError, ValueError):
+                pass
         response = respond(
             self.work,
             L,

@@ -14,11 +14,10 @@ Formulas (ERRATA 1-3, 7, 13, 16), with ``A_KL = A - B1 K - B2 L``:
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 from .errors import InvalidOptionError, NotStabilizingError
 from .game import LQGame
-from .linalg import solve_state_lyapunov, solve_value_lyapunov, spectral_radius, symmetrize
+from .linalg import solve_state_lyapunov, solve_symmetric, solve_value_lyapunov, spectral_radius, symmetrize
 
 __all__ = [
     "as_policy",
@@ -32,6 +31,7 @@ __all__ = [
     "gradients",
     "natural_gradients",
     "O_matrix",
+    "curvature",
     "hessian_value_function",
 ]
 
@@ -179,13 +179,22 @@ def O_matrix(game: LQGame, X: np.ndarray, leader: str = "L") -> np.ndarray:
         return O_matrix(game.mirrored(), -X, "L")
     if leader != "L":
         raise ValueError(f"leader: expected 'L' or 'K'; found {leader!r}")
+    return curvature(game, X, game.B2.T @ X)
+
+
+def curvature(game: LQGame, X: np.ndarray, B2X: np.ndarray) -> np.ndarray:
+    """:func:`O_matrix` for the L-leader on a game of the paper's form, given ``B2X = B2'X``.
+
+    ``O = R2 - B2'XB2 + T' (R1 + B1'XB1)^{-1} T`` with ``T = B1'XB2``; :class:`NotStabilizingError` if
+    ``R1 + B1'XB1`` is singular.
+    """
     E = symmetrize(game.R1 + game.B1.T @ X @ game.B1)
-    T = game.B1.T @ X @ game.B2
+    T = (B2X @ game.B1).T
     try:
-        ET = sla.solve(E, T, assume_a="sym")
-    except (sla.LinAlgError, ValueError) as exc:
+        ET = solve_symmetric(E, T)
+    except np.linalg.LinAlgError as exc:
         raise NotStabilizingError(f"O_matrix: the follower block R1 + B1'XB1 is singular ({exc})") from None
-    return symmetrize(game.R2 - game.B2.T @ X @ game.B2 + T.T @ ET)
+    return symmetrize(game.R2 - B2X @ game.B2 + T.T @ ET)
 
 
 def hessian_value_function(game: LQGame, X: np.ndarray, Y: np.ndarray, leader: str = "L") -> np.ndarray:

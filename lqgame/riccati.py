@@ -28,9 +28,10 @@ from .errors import AssumptionError, NotStabilizingError
 from .game import LQGame
 from .linalg import (
     EPS,
+    closed_loop_certificate,
     eigenvalues,
-    min_eig,
     solve_state_lyapunov,
+    solve_symmetric,
     symmetrize,
     try_value_lyapunov,
 )
@@ -53,6 +54,13 @@ def _follower_terms(game: LQGame, L: np.ndarray, X: np.ndarray):
     return A_L, E, F
 
 
+def _follower_map_terms(game: LQGame, A_L: np.ndarray, Qt: np.ndarray, X: np.ndarray, AXA: np.ndarray):
+    """``AXA + Qt - F'E^{-1}F - X``, ``E = R1 + B1'XB1``, ``F = B1'XA_L``, given ``AXA = A_L'XA_L``."""
+    B1X = game.B1.T @ X
+    F = B1X @ A_L
+    return symmetrize(AXA + Qt - F.T @ solve_symmetric(symmetrize(game.R1 + B1X @ game.B1), F) - X)
+
+
 def follower_riccati_map(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarray:
     """Riccati map of player 1's problem at a fixed ``L`` (ERRATA 6).
 
@@ -66,16 +74,16 @@ def follower_riccati_map(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarr
     """
     L = game.folded_policy("L", L)
     game = game.folded()
-    A_L, E, F = _follower_terms(game, L, X)
+    A_L = game.A - game.B2 @ L
     Qt = game.Q - L.T @ game.R2 @ L
-    return symmetrize(A_L.T @ X @ A_L + Qt - F.T @ sla.solve(E, F, assume_a="sym") - X)
+    return _follower_map_terms(game, A_L, Qt, X, A_L.T @ X @ A_L)
 
 
 def best_response_gain(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarray:
     """Gain ``K = (R1 + B1'XB1)^{-1} B1' X (A - B2 L)`` defined by a value matrix ``X`` (user coordinates)."""
     std = game.folded()
     _, E, F = _follower_terms(std, game.folded_policy("L", L), X)
-    return game.user_policy("K", sla.solve(E, F, assume_a="sym"))
+    return game.user_policy("K", solve_symmetric(E, F))
 
 
 @dataclass(frozen=True)
@@ -88,21 +96,28 @@ class FollowerRiccatiSolution:
         Best response ``K(L)``.
     X : (n, n) ndarray
         Value matrix ``X(K(L), L)`` (the maximal solution).
-    closed_loop_eigenvalues : (n,) complex ndarray
-        Of ``A - B1 K - B2 L``.
+    closed_loop_eigenvalues : (n,) complex ndarray or None
+        Of ``A - B1 K - B2 L``; None when solved with ``spectrum=False`` and the stability of the
+        closed loop was certified without them (:attr:`spectral_radius` computes them then).
     E_min : float
         Smallest eigenvalue of ``R1 + B1'XB1`` (positive).
+    closed_loop : (n, n) ndarray or None
+        ``A - B1 K - B2 L`` (of the folded game when the game has a discount or cross terms).
     """
 
     K: np.ndarray
     X: np.ndarray
-    closed_loop_eigenvalues: np.ndarray
+    closed_loop_eigenvalues: np.ndarray | None
     E_min: float
+    closed_loop: np.ndarray | None = None
 
     @property
     def spectral_radius(self) -> float:
         """Spectral radius of the closed loop."""
-        return float(np.max(np.abs(self.closed_loop_eigenvalues)))
+        eig = self.closed_loop_eigenvalues
+        if eig is None:
+            eig = eigenvalues(self.closed_loop)
+        return float(np.max(np.abs(eig)))
 
 
 #: Newton (Hewer) refinement steps after a direct solve, and their stopping rule: from an accurate
@@ -111,6 +126,11 @@ class FollowerRiccatiSolution:
 #: equation has no real solution the iterates wander with a deceptively small residual)
 REFINE_MAX_STEPS = 60
 REFINE_RTOL = 1e-9  # Newton is quadratic: a step this small leaves an error near eps
+#: ... or, in the quadratic phase (a relative step below ``NEWTON_QUADRATIC``), when the next step that the
+#: last two predict, ``r_k^3 / r_{k-1}^2``, is below ``NEWTON_PREDICTED``: the Lyapunov solve that would only
+#: confirm it is skipped (:func:`_settled`)
+NEWTON_QUADRATIC = 1e-6
+NEWTON_PREDICTED = 1e-15
 #: a Riccati solution is accepted when its relative residual is below this
 RESIDUAL_RTOL = 1e-8
 #: structure-preserving doubling: at most this many steps (each squares the error) ...
@@ -119,6 +139,25 @@ SDA_MAX_STEPS = 30
 SDA_RTOL = 1e-13
 #: ... and giving up when the iterate grows beyond this (no stabilizing solution)
 SDA_GROWTH = 1e100
+#: ... and, when its solution is rejected, retried once on the state cost ``Q + delta I`` with ``delta`` this
+#: fraction of the equation's scale (:func:`_doubling_candidates`)
+SDA_SHIFT = 1e-6
+#: a warm-started follower solve (Hewer's iteration from the previous leader iterate's best response) that has
+#: not settled in this many steps hands over to the direct solve
+WARM_MAX_STEPS = 12
+
+
+def _settled(step: float, previous: float | None) -> bool:
+    """Whether Newton's refinement has settled after a relative step ``r_k = step`` (``r_{k-1} = previous``).
+
+    ``r_k <= REFINE_RTOL``; or ``r_k <= NEWTON_QUADRATIC`` and ``r_k^3 / r_{k-1}^2 <= NEWTON_PREDICTED``: with
+    quadratic convergence ``r_{k+1} ~ C r_k^2`` and ``C ~ r_k / r_{k-1}^2``, so the next step would be below
+    that (a linearly converging sequence, ``r_k = q r_{k-1}``, predicts ``q^3 r_{k-1}`` and is not stopped
+    early).
+    """
+    if step <= REFINE_RTOL:
+        return True
+    return previous is not None and step <= NEWTON_QUADRATIC and step**3 <= NEWTON_PREDICTED * previous**2
 
 
 def scipy_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -155,16 +194,16 @@ def _sda_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.
     """
     n = A.shape[0]
     try:
-        with warnings.catch_warnings(), np.errstate(over="ignore", invalid="ignore"):
-            warnings.simplefilter("error", sla.LinAlgWarning)  # W_k singular: a breakdown
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             G = symmetrize(B @ np.linalg.solve(R, B.T))
             H = symmetrize(Q)
             Ak = np.array(A, dtype=float)
             eye = np.eye(n)
             for _ in range(SDA_MAX_STEPS):
-                lu = sla.lu_factor(eye + G @ H, check_finite=False)
-                V = sla.lu_solve(lu, np.hstack([Ak, G]), check_finite=False)
-                WA, WG = V[:, :n], V[:, n:]
+                # the inverse and two products: LAPACK's triangular solves with 2n right-hand sides run at a
+                # fraction of the speed of a product (getrs with 120 columns: 89 us at n = 60, a product 7 us)
+                W_inv = np.linalg.inv(eye + G @ H)
+                WA, WG = W_inv @ Ak, W_inv @ G
                 H_new = symmetrize(H + Ak.T @ (H @ WA))
                 G = symmetrize(G + Ak @ (WG @ Ak.T))
                 Ak = Ak @ WA
@@ -175,30 +214,70 @@ def _sda_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.
                     return None
                 if change <= SDA_RTOL * size:
                     return H
-    except (np.linalg.LinAlgError, ValueError, sla.LinAlgWarning):
+    except (np.linalg.LinAlgError, ValueError):
         return None
     return None
+
+
+def _doubling_candidates(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray):
+    """Candidate solutions of the DARE for the caller to refine: the doubling's, then the shifted doubling's.
+
+    The second is the doubling's solution for the state cost ``Q + delta I``, ``delta = SDA_SHIFT *
+    max(||Q||_F, 1 / ||B R^{-1} B'||_F)``: where ``Q`` is singular on modes that the stabilizing
+    solution must move (COMPleib's H-infinity games with a square ``D12``, whose folded ``Q`` is zero),
+    the doubling from ``H_0 = Q`` stays at a non-stabilizing solution, while the shifted equation's
+    solution is within ``O(delta)`` of the stabilizing one and Newton's refinement on the true equation
+    takes it there. Generated lazily: the shifted solve runs only when the caller rejected the first.
+    """
+    yield _sda_dare(A, B, Q, R)
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            G = float(np.linalg.norm(B @ np.linalg.solve(R, B.T)))
+            delta = SDA_SHIFT * max(float(np.linalg.norm(Q)), 1.0 / G if G > 0 else 0.0)
+    except np.linalg.LinAlgError:
+        return
+    if np.isfinite(delta) and delta > 0:
+        yield _sda_dare(A, B, Q + delta * np.eye(A.shape[0]), R)
 
 
 class _RefinementFailed(Exception):
     """A Riccati candidate did not survive Newton refinement and the acceptance checks (the message: why)."""
 
 
-def solve_follower_riccati(game: LQGame, L: np.ndarray) -> FollowerRiccatiSolution:
+def solve_follower_riccati(
+    game: LQGame, L: np.ndarray, *, warm_start=None, spectrum: bool = True
+) -> FollowerRiccatiSolution:
     """Best response of player 1 to ``L`` through its Riccati equation (ERRATA 6).
 
     Solves the follower DARE on ``(A - B2 L, B1)`` with state cost
-    ``Q - L'R2L`` (indefinite allowed) directly, for its stabilizing solution
-    (which is the maximal one): by structure-preserving doubling
-    (:func:`_sda_dare`), and if that fails or its result is rejected below, by
-    ``scipy.linalg.solve_discrete_are``. The direct solution is then refined by
-    Hewer's iteration from its gain: ``X_k = X(K_k, L)`` from the value
-    Lyapunov equation, ``K_{k+1} = (R1 + B1'X_kB1)^{-1} B1'X_k A_L``, until the gain
-    stops changing (relative ``1e-9``, which Newton turns into rounding level; at most 60 steps). Hewer's
-    iteration converges to the maximal solution from any stabilizing gain, so it also
-    repairs an inaccurate direct solve; the result is accepted only if the
-    refinement settled and its relative residual is below ``1e-8``. ``X`` is exactly the value of the
-    returned stabilizing pair up to that last step.
+    ``Q - L'R2L`` (indefinite allowed) for its stabilizing solution (which is the maximal
+    one). With a ``warm_start`` gain ``K_0`` that is stabilizing, by Hewer's iteration from it:
+    ``X_k = X(K_k, L)`` from the value Lyapunov equation,
+    ``K_{k+1} = (R1 + B1'X_kB1)^{-1} B1'X_k A_L``, ``A_L = A - B2 L``, quadratically convergent near
+    the answer (the leader loop's previous best response is a few steps away), at most
+    :data:`WARM_MAX_STEPS` steps. Otherwise, or if that is not accepted, directly: by
+    structure-preserving doubling (:func:`_sda_dare`, on the shifted state cost if needed, see
+    :func:`_doubling_candidates`), and if that fails or its result is rejected below, by
+    ``scipy.linalg.solve_discrete_are``; the direct solution is then refined by the same Hewer
+    iteration from its gain. Either way the iteration runs until the gain stops changing (relative
+    ``1e-9``, which Newton turns into rounding level; at most 60 steps). Hewer's iteration converges to
+    the maximal solution from any stabilizing gain, so it also repairs an inaccurate direct solve; the
+    result is accepted only if the refinement settled, the returned gain is stabilizing and the relative
+    residual is below ``1e-8``. ``X`` is exactly the value of the returned stabilizing pair up to that
+    last step.
+
+    Parameters
+    ----------
+    game : LQGame
+    L : (m2, n) ndarray
+        The leader's policy (user coordinates).
+    warm_start : (m1, n) ndarray or sequence of them, optional
+        A gain to start Hewer's iteration from (user coordinates), or several, tried in order: the
+        first that is stabilizing is used.
+    spectrum : bool
+        Compute the closed loop's eigenvalues (``closed_loop_eigenvalues``); with False the returned
+        gain's stability is certified by squaring the closed loop instead, which is cheaper at large
+        ``n``, and ``closed_loop_eigenvalues`` may be None.
 
     Raises
     ------
@@ -213,81 +292,131 @@ def solve_follower_riccati(game: LQGame, L: np.ndarray) -> FollowerRiccatiSoluti
     (:meth:`lqgame.LQGame.folded`); ``L`` and the returned ``K`` are in the user's coordinates.
     """
     std = game.folded()
-    sol = _follower_riccati(std, game.folded_policy("L", L))
+    if warm_start is None:
+        warm = ()
+    elif isinstance(warm_start, np.ndarray):
+        warm = (game.folded_policy("K", np.asarray(warm_start, dtype=float)),)
+    else:
+        warm = tuple(game.folded_policy("K", np.asarray(K0, dtype=float)) for K0 in warm_start)
+    sol = _follower_riccati(std, game.folded_policy("L", L), warm, spectrum)
     return sol if std is game else dataclasses.replace(sol, K=game.user_policy("K", sol.K))
 
 
-def _follower_riccati(game: LQGame, L: np.ndarray) -> FollowerRiccatiSolution:
-    """:func:`solve_follower_riccati` on a game of the paper's form."""
-    A_L = game.A - game.B2 @ L
-    Qt = symmetrize(game.Q - L.T @ game.R2 @ L)
-    X0 = _sda_dare(A_L, game.B1, Qt, game.R1)
-    if X0 is not None:
+def _follower_riccati(
+    game: LQGame, L: np.ndarray, warm: tuple[np.ndarray, ...] = (), spectrum: bool = True
+) -> FollowerRiccatiSolution:
+    """:func:`solve_follower_riccati` on a game of the paper's form (``warm``: the starts, in order)."""
+    problem = _FollowerProblem(game, L)
+    for K0 in warm:
         try:
-            return _refine_follower(game, L, A_L, Qt, X0)
+            first = _hewer_step(problem, K0)
         except NotStabilizingError:
-            pass  # scipy's direct solver decides (and words the error)
+            continue  # not stabilizing: the next start, then the direct solve
+        try:
+            return _refine_follower(problem, K0, WARM_MAX_STEPS, spectrum, first)
+        except NotStabilizingError:
+            break  # not settled, or rejected: the direct solve decides (and words any error)
+    for X0 in _doubling_candidates(problem.A_L, game.B1, problem.Qt, game.R1):
+        if X0 is None:
+            continue
+        try:
+            return _refine_follower(problem, _gain_of(problem, X0), REFINE_MAX_STEPS, spectrum)
+        except NotStabilizingError:
+            pass  # the next candidate, then scipy's direct solver decides (and words the error)
     try:
-        X0 = scipy_dare(A_L, game.B1, Qt, game.R1)
+        X0 = scipy_dare(problem.A_L, game.B1, problem.Qt, game.R1)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise NotStabilizingError(
             f"the follower's Riccati equation at this leader policy has no stabilizing solution ({exc})"
         ) from None
-    return _refine_follower(game, L, A_L, Qt, X0)
+    return _refine_follower(problem, _gain_of(problem, X0), REFINE_MAX_STEPS, spectrum)
 
 
-def _refine_follower(
-    game: LQGame, L: np.ndarray, A_L: np.ndarray, Qt: np.ndarray, X0: np.ndarray
-) -> FollowerRiccatiSolution:
-    """Hewer refinement of a direct solution ``X0`` of the follower's DARE, and the acceptance checks."""
+class _FollowerProblem:
+    """Player 1's problem at a fixed ``L``: ``A_L = A - B2 L``, the state cost ``Q - L'R2L``, ``||R1||_2``."""
+
+    def __init__(self, game: LQGame, L: np.ndarray):
+        self.game, self.L = game, L
+        self.A_L = game.A - game.B2 @ L
+        self.Qt = symmetrize(game.Q - L.T @ game.R2 @ L)
+        self.R1_norm = float(np.linalg.eigvalsh(game.R1)[-1])  # ||R1||_2 (R1 is positive definite)
+
+
+def _gain_of(problem: _FollowerProblem, X0: np.ndarray) -> np.ndarray:
+    """The gain ``(R1 + B1'X0B1)^{-1} B1'X0 A_L`` of a direct solution ``X0``, or NotStabilizingError."""
+    game = problem.game
     try:
         if not np.all(np.isfinite(X0)):
             raise np.linalg.LinAlgError("non-finite solution")
-        K = best_response_gain(game, L, symmetrize(X0))
+        X0 = symmetrize(X0)
+        return solve_symmetric(symmetrize(game.R1 + game.B1.T @ X0 @ game.B1), game.B1.T @ X0 @ problem.A_L)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise NotStabilizingError(
             f"the follower's Riccati equation at this leader policy has no stabilizing solution ({exc})"
         ) from None
-    settled = False
-    for _ in range(REFINE_MAX_STEPS):
-        # the value equation's solve decides stability too (X is None unless A_L - B1 K is Schur)
-        X, rho = try_value_lyapunov(A_L - game.B1 @ K, symmetrize(Qt + K.T @ game.R1 @ K))
-        if X is None:
-            raise NotStabilizingError(
-                f"the follower's Riccati equation at this leader policy has no stabilizing solution "
-                f"(a gain of its refinement has spectral radius {rho:.6g})"
-            )
-        _, E, F = _follower_terms(game, L, X)
-        E_min = min_eig(E)
-        scale = np.linalg.norm(game.R1, 2) + np.linalg.norm(game.B1.T @ X @ game.B1, 2)
-        if not E_min > 1e3 * EPS * scale:
-            raise NotStabilizingError(
-                f"R1 + B1'XB1 is not positive definite at an iterate of the refinement, so neither at the "
-                f"maximal solution (the iterates decrease to it) "
-                f"(smallest eigenvalue {E_min:.6g}): f(., L) has no minimizer"
-            )
-        K_new = sla.solve(E, F, assume_a="sym")
-        step = np.linalg.norm(K_new - K)
+
+
+def _hewer_step(problem: _FollowerProblem, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """``X = X(K, L)`` and the next gain ``(R1 + B1'XB1)^{-1} B1'X A_L``, with ``lambda_min(R1 + B1'XB1)``.
+
+    Raises :class:`NotStabilizingError` when ``A_L - B1 K`` is not Schur (the value equation's solve
+    decides) or ``R1 + B1'XB1`` is not positive definite.
+    """
+    game = problem.game
+    X, rho = try_value_lyapunov(problem.A_L - game.B1 @ K, symmetrize(problem.Qt + K.T @ game.R1 @ K))
+    if X is None:
+        raise NotStabilizingError(
+            f"the follower's Riccati equation at this leader policy has no stabilizing solution "
+            f"(a gain of its refinement has spectral radius {rho:.6g})"
+        )
+    B1X = game.B1.T @ X
+    BXB = symmetrize(B1X @ game.B1)
+    E = game.R1 + BXB  # symmetric: R1 is
+    E_min = float(np.linalg.eigvalsh(E)[0])
+    BXB_norm = float(np.max(np.abs(np.linalg.eigvalsh(BXB))))  # ||B1'XB1||_2 of the symmetric m1 x m1 matrix
+    if not E_min > 1e3 * EPS * (problem.R1_norm + BXB_norm):
+        raise NotStabilizingError(
+            f"R1 + B1'XB1 is not positive definite at an iterate of the refinement, so neither at the "
+            f"maximal solution (the iterates decrease to it) "
+            f"(smallest eigenvalue {E_min:.6g}): f(., L) has no minimizer"
+        )
+    return X, solve_symmetric(E, B1X @ problem.A_L), E_min
+
+
+def _refine_follower(
+    problem: _FollowerProblem, K: np.ndarray, max_steps: int, spectrum: bool, first=None
+) -> FollowerRiccatiSolution:
+    """Hewer's iteration from the gain ``K`` until it settles, and the acceptance checks.
+
+    ``first`` is the first step's :func:`_hewer_step` when the caller has made it already.
+    """
+    game = problem.game
+    previous = None
+    for _ in range(max_steps):
+        X, K_new, E_min = _hewer_step(problem, K) if first is None else first
+        first = None
+        step = float(np.linalg.norm(K_new - K)) / max(float(np.linalg.norm(K_new)), 1.0)
         K = K_new
-        if step <= REFINE_RTOL * max(np.linalg.norm(K), 1.0):
-            settled = True
+        if _settled(step, previous):
             break
-    if not settled:
+        previous = step
+    else:
         raise NotStabilizingError(
             f"the follower's Riccati equation at this leader policy has no stabilizing solution: Hewer's "
-            f"iteration did not settle in {REFINE_MAX_STEPS} steps (last relative gain change "
-            f"{step / max(np.linalg.norm(K), 1.0):.3g}); f(., L) may be unbounded below or have no minimizer"
+            f"iteration did not settle in {max_steps} steps (last relative gain change "
+            f"{step:.3g}); f(., L) may be unbounded below or have no minimizer"
         )
-    eig = eigenvalues(A_L - game.B1 @ K)
-    rho = float(np.max(np.abs(eig)))
-    residual = np.linalg.norm(follower_riccati_map(game, L, X))
-    res_scale = np.linalg.norm(A_L.T @ X @ A_L) + np.linalg.norm(Qt) + np.linalg.norm(X)
+    A_cl = problem.A_L - game.B1 @ K
+    eig, rho = closed_loop_certificate(A_cl, spectrum)
+    AXA = problem.A_L.T @ X @ problem.A_L
+    residual = np.linalg.norm(_follower_map_terms(game, problem.A_L, problem.Qt, X, AXA))
+    res_scale = np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X)
     if not (rho < 1.0 and residual <= RESIDUAL_RTOL * res_scale):
         raise NotStabilizingError(
             f"the follower's Riccati equation has no stabilizing solution that could be computed accurately "
             f"(relative residual {residual / res_scale:.3g}, spectral radius {rho:.6g})"
         )
-    return FollowerRiccatiSolution(K=K, X=X, closed_loop_eigenvalues=eig, E_min=E_min)
+    return FollowerRiccatiSolution(K=K, X=X, closed_loop_eigenvalues=eig, E_min=E_min, closed_loop=A_cl)
 
 
 # --------------------------------------------------------------------- GARE
@@ -360,8 +489,9 @@ def solve_gare(game: LQGame) -> GARESolution:
         X = A'XA + Q - A'XB (R + B'XB)^{-1} B'XA,  B = [B1 B2],  R = blkdiag(R1, -R2),
 
     with ``[K*; L*] = (R + B'XB)^{-1} B'XA`` and ``A - B1K* - B2L*`` Schur, by
-    structure-preserving doubling (:func:`_sda_dare`; if it fails or its result
-    is rejected below, by ``scipy.linalg.solve_discrete_are``) followed by Newton
+    structure-preserving doubling (:func:`_sda_dare`; if its result is rejected below, on the
+    shifted state cost of :func:`_doubling_candidates`; if that fails too, by
+    ``scipy.linalg.solve_discrete_are``) followed by Newton
     refinement (the joint Hewer step: ``X_k`` from the value Lyapunov equation at
     the gains, then the gains from ``X_k``; at most 60 steps, until they stop changing).
     The solution is accepted only if every refined closed loop is Schur and
@@ -413,12 +543,14 @@ def _gare(game: LQGame) -> GARESolution:
     """:func:`solve_gare` on a game of the paper's form."""
     B, R = _stacked(game)
     out = None
-    X0 = _sda_dare(game.A, B, game.Q, R)
-    if X0 is not None:
+    for X0 in _doubling_candidates(game.A, B, game.Q, R):
+        if X0 is None:
+            continue
         try:
             out = _refine_gare(game, B, R, X0)
+            break
         except _RefinementFailed:
-            out = None  # scipy's direct solver decides (and words the error)
+            out = None  # the next candidate, then scipy's direct solver decides (and words the error)
     if out is None:
         try:
             out = _refine_gare(game, B, R, scipy_dare(game.A, B, game.Q, R))
@@ -452,7 +584,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
         if not np.all(np.isfinite(X0)):
             raise np.linalg.LinAlgError("non-finite solution")
         KL = gains(symmetrize(X0))
-        settled = False
+        settled, previous = False, None
         for _ in range(REFINE_MAX_STEPS):
             K, L = KL[:m1], KL[m1:]
             # the value equation's solve decides stability too (X is None unless the closed loop is Schur)
@@ -462,11 +594,12 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
             if X is None:
                 raise _RefinementFailed(f"a refined closed loop has spectral radius {rho:.6g}")
             KL_new = gains(X)
-            step = np.linalg.norm(KL_new - KL)
+            step = float(np.linalg.norm(KL_new - KL)) / max(float(np.linalg.norm(KL_new)), 1.0)
             KL = KL_new
-            if step <= REFINE_RTOL * max(np.linalg.norm(KL), 1.0):
+            if _settled(step, previous):
                 settled = True
                 break
+            previous = step
         if not settled:
             raise _RefinementFailed(f"Newton's refinement did not settle in {REFINE_MAX_STEPS} steps")
     except (np.linalg.LinAlgError, ValueError, NotStabilizingError) as exc:

@@ -125,8 +125,13 @@ def solve(
         K-leader mirror, Algorithm 1 / 3, the plain gradient baseline, or Zhang
         et al.'s projected nested gradient (L leads only).
     follower : {"exact", "gradient", "natural-gradient", "quasi-newton"}
-        How the follower computes its best response (:mod:`lqgame.followers`);
-        iterative followers are warm-started from the previous best response.
+        How the follower computes its best response (:mod:`lqgame.followers`). Every
+        follower is warm-started from its quasi-Newton gain at the new leader policy computed
+        with the previous value matrix, ``(R1 + B1'X_jB1)^{-1} B1'X_j (A - B2 L_{j+1})`` (one
+        policy iteration ahead of the previous best response and free), or from the previous
+        best response when that is not stabilizing; the exact follower starts Hewer's iteration
+        there and solves its Riccati equation directly only when neither is stabilizing or the
+        iteration does not settle (:func:`lqgame.solve_follower_riccati`).
     step : float, optional
         The paper's ``eta``, fixed for every iteration. Default: ``1/(2 lambda_max(O_j))``
         for natural gradient, ``1/2`` for quasi-Newton, and a backtracking line
@@ -166,11 +171,8 @@ def solve(
         the leader's relative residual at ``j``; for the quasi-Newton update the follower
         at ``j`` is first continued to ``min(1e-3, max(t, r_j^2))``, which keeps the step's
         quadratic convergence (an error ``e`` in the follower's gain perturbs ``V_j`` by
-        ``O(e)``). Each follower is warm-started from its
-        quasi-Newton gain at the new leader policy computed with the previous value
-        matrix, ``(R1 + B1'X_jB1)^{-1} B1'X_j (A - B2 L_{j+1})`` (one policy iteration
-        ahead of the previous best response and free; the previous best response when
-        that is not stabilizing). Before the run stops, and before a start check would
+        ``O(e)``). The followers are warm-started as without the option (see
+        ``follower``). Before the run stops, and before a start check would
         fail, the follower is solved on to ``t``: a converged result is a best response
         to tolerance ``t`` meeting ``tol``, as without the option, and ``history[-1]``
         reports it; the earlier iterates in ``history`` are approximate best responses.
