@@ -1,16 +1,14 @@
-"""Turn a pytest-benchmark JSON file into the scaling plot and the performance table.
+"""Turn the JSON of one ``make bench`` run into the performance page's tables, plot and targets.
 
 Usage (``make bench`` runs it)::
 
     python benchmarks/report.py benchmarks/latest.json [--out DIR] [--table FILE]
 
-Writes ``benchmarks/perf-scaling.png`` (wall time against n, log-log, with the fitted
-slopes; ``--out`` names another folder) and the performance table (the machine, the load,
-the table, the targets of issue 6) to ``docs/includes/perf-table.md`` (``--table`` names
-another file), which the documentation's performance page (``docs/performance.md``)
-includes. No generator writes into the README. Every number comes from the JSON file of
-one run: times are the minimum over the rounds of each benchmark, all measured in one
-process.
+Writes ``benchmarks/perf-scaling.png`` (time against n for the benchmark games and the random
+games; ``--out`` names another folder) and ``docs/includes/perf-table.md`` (``--table`` names another
+file): the machine and the load, each target with its measured ratio and whether it is met, the tables
+(grouped by size) and the measurements of ``init="auto"`` and of the BLAS threads. Every number comes
+from the JSON file of one run; ratios are of medians measured interleaved in that run.
 """
 
 from __future__ import annotations
@@ -25,68 +23,62 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+from tests.benchmarks.methods import CONFIGURATIONS, DIRECT  # noqa: E402 - the repository's own module
+
 #: the include file of docs/performance.md
 TABLE = HERE.parent / "docs" / "includes" / "perf-table.md"
-#: first lines of the include file: what wrote it
 TABLE_HEADER = (
     "<!-- Written by `make bench` (benchmarks/report.py) from benchmarks/latest.json; "
     "do not edit by hand. -->\n\n"
 )
-
-#: column order and labels
-METHODS = {
-    "scipy-dare": "scipy `solve_discrete_are`",
-    "slycot-dare": "SLICOT `control.dare`",
-    "lqgame-gare": "lqgame `solve_gare`",
-    "qn-qn": "QN leader, QN follower (PI only)",
-    "qn-qn-adaptive": 'same, `follower_tol="adaptive"`',
-    "qn-exact": "QN leader, exact follower",
-    "ng-exact": "NG leader, exact follower",
-}
 KERNELS = {
     "lyapunov-doubling": "lqgame Lyapunov solve (squared Smith)",
     "lyapunov-scipy": "scipy `solve_discrete_lyapunov`",
     "eigvals": "`numpy.linalg.eigvals`",
     "gemm": "one product `A @ M`",
 }
-POLICY_ITERATION = ("qn-qn", "qn-qn-adaptive")
-SLOPE_RANGE = (50, 400)
-SLOPE_TARGET = (2.5, 3.5)
-N_TARGET = 200
+#: the size groups of the benchmark games
+GROUPS = ((1, 20, "n ≤ 20"), (21, 49, "20 < n < 50"), (50, 130, "50 ≤ n ≤ 130"), (131, 10**6, "n > 130"))
+#: the targets of the speed issue
+PI_TARGET, DEFAULT_TARGET, SMALL_MS, AUTO_TARGET, ACCURACY = 0.5, 1.0, 2e-3, 3.0, 1e-8
+ITERATIVE = ("default", "qn-exact", "qn-qn", "qn-qn-adaptive", "ng-exact", "auto-K")
+SHORT = {
+    "scipy-dare": "scipy",
+    "slycot-dare": "SLICOT",
+    "lqgame-gare": "`solve_gare`",
+    "default": "default",
+    "qn-exact": "QN/exact",
+    "qn-qn": "PI (QN/QN)",
+    "qn-qn-adaptive": "PI adaptive",
+    "ng-exact": "NG/exact",
+    "auto-K": "K, `auto`",
+}
 
 
 def load(path: Path) -> dict:
     data = json.loads(path.read_text())
-    runs, splits, kernels = {}, {}, {}
+    games, kernels, splits, extras = [], {}, {}, {}
     for b in data["benchmarks"]:
         info = b["extra_info"]
-        entry = dict(
-            info, min_s=b["stats"]["min"], median_s=b["stats"]["median"], rounds=b["stats"]["rounds"]
-        )
-        if "total_s" in info:
-            splits[info["method"]] = entry
-        elif info["method"] in KERNELS:
-            kernels[(info["method"], info["n"])] = entry
-        else:
-            runs[(info["method"], info["n"])] = entry
+        if info.get("family") in ("hinf", "random"):
+            games.append(info)
+        elif "total_s" in info:
+            splits[info["method"]] = dict(info, rounds=b["stats"]["rounds"])
+        elif info.get("method") in KERNELS:
+            kernels[(info["method"], info["n"])] = dict(info, min_s=b["stats"]["min"])
+        elif "study" in info:
+            extras[info["study"]] = info
     return dict(
-        runs=runs,
-        splits=splits,
+        games=games,
         kernels=kernels,
+        splits=splits,
+        extras=extras,
         machine=data.get("machine_info", {}),
         datetime=data.get("datetime"),
         commit=data.get("commit_info", {}),
     )
-
-
-def slope(runs: dict, method: str) -> float | None:
-    pts = [
-        (n, r["min_s"]) for (m, n), r in runs.items() if m == method and SLOPE_RANGE[0] <= n <= SLOPE_RANGE[1]
-    ]
-    if len(pts) < 2:
-        return None
-    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
-    return float(np.polyfit(x, y, 1)[0])
 
 
 def cpu_name(machine: dict) -> str:
@@ -108,157 +100,304 @@ def fmt_time(s: float) -> str:
     return f"{s * 1e3:.3g} ms" if s < 1 else f"{s:.3g} s"
 
 
-def table(rep: dict) -> str:
-    runs, splits, machine = rep["runs"], rep["splits"], rep["machine"]
-    sizes = sorted({n for (_, n) in runs})
-    methods = [m for m in METHODS if any(k[0] == m for k in runs)]
-    loads = [
-        r[k]
-        for r in [*runs.values(), *splits.values(), *rep["kernels"].values()]
-        for k in ("loadavg_before", "loadavg_after")
-        if k in r
-    ]
-    cores = os.cpu_count()
-    lines = [
-        f"Machine: {cpu_name(machine)}, {cores} cores, {machine.get('system', platform.system())} "
-        f"{machine.get('release', '')}, Python {machine.get('python_version', platform.python_version())}, "
-        f"one BLAS thread (`OPENBLAS_NUM_THREADS=1`); run of {rep['datetime'] or 'unknown date'}"
-        + (f", commit {rep['commit'].get('id', '')[:10]}" if rep["commit"].get("id") else "")
-        + ".",
-        f"1-minute load average during the run: {min(loads):.2f} to {max(loads):.2f} on {cores} cores"
-        + (
-            " (other jobs were running: absolute times are inflated, ratios within the run are comparable)"
-            if loads and max(loads) > 1.5
-            else ""
+def ratio(game: dict, name: str, key: str = "median_s") -> float | None:
+    """The configuration's median time over scipy's, measured interleaved in the game's benchmark."""
+    c, s = game["configurations"].get(name, {}), game["configurations"].get("scipy-dare", {})
+    if key not in c or key not in s:
+        return None
+    return c[key] / s[key]
+
+
+def label(game: dict) -> str:
+    if game["family"] == "hinf":
+        return f"`{game['system']}` {game['factor']:g}γ*"
+    return f"n = {game['n']}"
+
+
+def cell(game: dict, name: str) -> str:
+    rec = game["configurations"].get(name)
+    if rec is None:
+        return "—"
+    if "error" in rec:
+        return "failed"
+    if name == "scipy-dare":
+        return fmt_time(rec["median_s"])
+    r = ratio(game, name)
+    its = ""
+    if name in ITERATIVE:
+        its = (
+            f" ({rec['iterations']}"
+            + (f"/{rec['follower_iterations']}" if rec["follower_iterations"] else "")
+            + ")"
         )
-        + ".",
-        "Game: `random_game(0, n, 3, 2)` (Nash, L leads from `L_0 = 0`); `lqgame.solve` runs with `check=False`. "
-        "Each cell: time (minimum over the rounds), for `solve` the leader iterations and (in brackets) the "
-        "follower's policy iterations; then `‖X − X*‖/‖X*‖` / the relative GARE residual, with `X*` lqgame's "
-        "`solve_gare` (doubling and Newton refinement; scipy and SLICOT agree with it to the digits shown).",
-        "",
-        "| n | " + " | ".join(METHODS[m] for m in methods) + " |",
-        "|---|" + "---|" * len(methods),
+    flag = "" if rec.get("rel_error", 0.0) <= ACCURACY else " ⚠"
+    return f"{r:.2f}{its}{flag}"
+
+
+def table(games: list[dict], names: list[str]) -> list[str]:
+    lines = [
+        "| game | n | " + " | ".join(SHORT[n] for n in names) + " | max ‖X − X*‖/‖X*‖ |",
+        "|---|--:|" + "--:|" * len(names) + "--:|",
     ]
-    for n in sizes:
-        cells = []
-        for m in methods:
-            r = runs.get((m, n))
-            if r is None:
-                cells.append("—")
-                continue
-            its = (
-                f", {r['iterations']} ({r['follower_iterations']}) it"
-                if m not in ("scipy-dare", "slycot-dare", "lqgame-gare")
+    for g in games:
+        errs = [r["rel_error"] for r in g["configurations"].values() if "rel_error" in r]
+        lines.append(
+            f"| {label(g)} | {g['n']} | " + " | ".join(cell(g, n) for n in names) + f" | {max(errs):.0e} |"
+        )
+    return lines
+
+
+def grouped_tables(games: list[dict], names: list[str]) -> list[str]:
+    out = []
+    for lo, hi, title in GROUPS:
+        members = [g for g in games if lo <= g["n"] <= hi]
+        if members:
+            out += ["", f"**{title}** ({len(members)} games)", "", *table(members, names)]
+    return out
+
+
+def header(rep: dict) -> list[str]:
+    machine, games = rep["machine"], rep["games"]
+    loads = [g[k] for g in games for k in ("loadavg_before", "loadavg_after") if k in g]
+    threads = {g.get("OPENBLAS_NUM_THREADS") for g in games}
+    cores = os.cpu_count()
+    commit = rep["commit"].get("id", "")[:10]
+    return [
+        f"Machine: {cpu_name(machine)}, {cores} cores, {machine.get('system', platform.system())} "
+        f"{machine.get('release', '')}, Python {machine.get('python_version', platform.python_version())}; "
+        f"`OPENBLAS_NUM_THREADS={','.join(sorted(str(t) for t in threads))}`; run of "
+        f"{rep['datetime'] or 'unknown date'}" + (f", commit {commit}" if commit else "") + ".",
+        (
+            f"1-minute load average during the run: {min(loads):.2f} to {max(loads):.2f} on {cores} cores"
+            + (
+                " (other jobs were running: absolute times are inflated; the ratios are of configurations "
+                "timed in turn, round by round, and stay comparable)"
+                if loads and max(loads) > 1.5
                 else ""
             )
-            err = "X* itself" if m == "lqgame-gare" else f"{r['rel_error']:.0e}"
-            cells.append(f"{fmt_time(r['min_s'])}{its}<br>{err} / {r['gare_residual']:.0e}")
-        lines.append(f"| {n} | " + " | ".join(cells) + " |")
-    lines.append(
-        "| slope 50–400 | "
-        + " | ".join(f"{s:.2f}" if (s := slope(runs, m)) is not None else "—" for m in methods)
-        + " |"
-    )
-    kernels = rep["kernels"]
-    kmethods = [m for m in KERNELS if any(k[0] == m for k in kernels)]
-    if kmethods:
-        lines += [
-            "",
-            "The kernels on the GARE closed loop `A − B1K* − B2L*` of the same games (time per call):",
-            "",
-            "| n | " + " | ".join(KERNELS[m] for m in kmethods) + " |",
-            "|---|" + "---|" * len(kmethods),
-        ]
-        for n in sorted({n for (_, n) in kernels}):
-            lines.append(
-                f"| {n} | "
-                + " | ".join(
-                    fmt_time(kernels[(m, n)]["min_s"]) if (m, n) in kernels else "—" for m in kmethods
-                )
-                + " |"
-            )
-        lines.append(
-            "| slope 50–400 | "
-            + " | ".join(f"{s:.2f}" if (s := slope(kernels, m)) is not None else "—" for m in kmethods)
-            + " |"
+            + "."
         )
-    lines += ["", *targets(rep)]
-    return "\n".join(lines) + "\n"
+        if loads
+        else "",
+        "Each cell: the configuration's median time over scipy's median time on the same game (the "
+        "configurations of a game run in turn, round by round), then (leader iterations/follower "
+        "policy iterations); scipy's own cell is its median time. ⚠ marks a result farther than 1e-8 "
+        "from `X*`, lqgame's refined and residual-checked GARE solution. The last column is the "
+        "largest relative error of any configuration on that game.",
+    ]
 
 
-def targets(rep: dict) -> list[str]:
-    runs, splits = rep["runs"], rep["splits"]
-    out = ["Targets of issue 6 (measured in this run):", ""]
-    scipy = runs.get(("scipy-dare", N_TARGET))
-    for m in POLICY_ITERATION:
-        r = runs.get((m, N_TARGET))
-        if r is None or scipy is None:
+def _met(ok: bool) -> str:
+    return "**met**" if ok else "**not met**"
+
+
+def hinf_targets(games: list[dict]) -> list[str]:
+    hinf = [g for g in games if g["family"] == "hinf"]
+    big = [g for g in hinf if g["n"] >= 50]
+    out = []
+    for name, target, what in (
+        ("qn-qn", PI_TARGET, "policy iteration (QN leader, QN follower, `check=False`)"),
+        ("default", DEFAULT_TARGET, "the default `solve(game)`"),
+    ):
+        rs = [(g, ratio(g, name)) for g in big if ratio(g, name) is not None]
+        if not rs:
             continue
-        ratio = r["min_s"] / scipy["min_s"]
-        ok = "met" if ratio <= 1 and r["rel_error"] <= 1e-10 else "NOT met"
-        stretch = ", stretch (≤ 0.5) met" if ratio <= 0.5 else ", stretch (≤ 0.5) not met"
+        vals = np.array([r for _, r in rs])
+        worst = max(rs, key=lambda x: x[1])
+        n_ok = int(np.sum(vals <= target))
         out.append(
-            f"- n = {N_TARGET}, {METHODS[m]}: {fmt_time(r['min_s'])} against scipy's "
-            f"{fmt_time(scipy['min_s'])}, ratio **{ratio:.2f}** (target ≤ 1: {ok}{stretch}); "
-            f"‖X − X*‖/‖X*‖ = {r['rel_error']:.1e}."
+            f"- Benchmark games with n ≥ 50, {what} ≤ {target:g}× scipy: median ratio over the {len(rs)} "
+            f"games **{np.median(vals):.2f}**, {n_ok} of {len(rs)} games within the target (worst "
+            f"{label(worst[0])}, {worst[1]:.2f}): {_met(n_ok == len(rs))} for every game, "
+            f"{_met(np.median(vals) <= target)} for the median."
         )
-    for m in POLICY_ITERATION:
-        s = slope(runs, m)
-        if s is not None:
-            ok = "met" if SLOPE_TARGET[0] <= s <= SLOPE_TARGET[1] else "NOT met"
-            out.append(
-                f"- growth, {METHODS[m]}: log-log slope {s:.2f} from n = 50 to 400 "
-                f"(target {SLOPE_TARGET[0]}–{SLOPE_TARGET[1]}: {ok})."
-            )
-    for m, sp in splits.items():
-        its = max(sp["iterations"], 1)
-        inside = sp["lyapunov_s"] + sp["riccati_s"]
-        ok = "met" if sp["outside_over_inside"] <= 0.5 else "NOT met"
+    errs = [
+        (g, n, r["rel_error"])
+        for g in big
+        for n, r in g["configurations"].items()
+        if n not in DIRECT and "rel_error" in r
+    ]
+    if errs:
+        g, n, e = max(errs, key=lambda x: x[2])
         out.append(
-            f"- overhead at n = {N_TARGET}, {METHODS.get(m, m)} (instrumented, fastest of {sp['rounds'] - 1} "
-            f"rounds): per leader iteration {fmt_time(sp['total_s'] / its)}, of which Lyapunov/Riccati solves "
-            f"{fmt_time(inside / its)} ({sp['lyapunov_calls'] / its:.2g} solves), closed-loop spectra "
-            f"{fmt_time(sp['spectrum_s'] / its)} ({sp['spectrum_calls'] / its:.2g} `eigvals`), everything else "
-            f"{fmt_time(sp['other_s'] / its)}. Outside/inside = **{sp['outside_over_inside']:.2f}** "
-            f"(target ≤ 0.5: {ok}); without the spectra {sp['other_over_inside']:.2f}."
+            f"- Accuracy on those games, every lqgame configuration within 1e-8 of `X*`: largest relative "
+            f"error {e:.1e} ({SHORT[n]} on {label(g)}): {_met(e <= ACCURACY)}."
+        )
+    small = [g for g in hinf if g["n"] <= 20]
+    adds = [
+        (g, g["configurations"]["default"]["min_s"] - g["configurations"]["scipy-dare"]["min_s"])
+        for g in small
+        if "min_s" in g["configurations"].get("default", {})
+    ]
+    if adds:
+        vals = np.array([a for _, a in adds])
+        worst = max(adds, key=lambda x: x[1])
+        n_ok = int(np.sum(vals <= SMALL_MS))
+        out.append(
+            f"- Benchmark games with n ≤ 20, the default `solve` adds at most 2 ms to scipy's time (minima "
+            f"of {small[0]['rounds']} runs): it adds {fmt_time(float(np.median(vals)))} in the median, at "
+            f"most {fmt_time(worst[1])} ({label(worst[0])}); {n_ok} of {len(adds)} games within: "
+            f"{_met(n_ok == len(adds))}."
+        )
+    autos = [
+        (g, g["configurations"]["auto-K"]["median_s"] / g["configurations"]["default"]["median_s"])
+        for g in hinf
+        if "median_s" in g["configurations"].get("auto-K", {})
+        and "median_s" in g["configurations"].get("default", {})
+        and g["auto_start"].get("path") not in ("zero",)
+    ]
+    if autos:
+        vals = np.array([a for _, a in autos])
+        worst = max(autos, key=lambda x: x[1])
+        n_ok = int(np.sum(vals <= AUTO_TARGET))
+        out.append(
+            f'- `init="auto"` for the K-leader on the benchmark games whose zero start fails, at most 3× the '
+            f"default solve (L leads from zero): median ratio **{np.median(vals):.2f}** over {len(autos)} "
+            f"games, {n_ok} within (worst {label(worst[0])}, {worst[1]:.2f}): {_met(n_ok == len(autos))}."
         )
     return out
 
 
+def random_targets(games: list[dict]) -> list[str]:
+    out = []
+    for g in games:
+        if g["family"] != "random" or g["n"] != 200:
+            continue
+        for name in ("qn-qn", "qn-qn-adaptive"):
+            r = ratio(g, name)
+            if r is not None:
+                out.append(
+                    f"- Random game n = 200 (issue 6), {SHORT[name]} ≤ 1× scipy: **{r:.2f}**: {_met(r <= 1)}."
+                )
+    return out
+
+
+def auto_table(games: list[dict]) -> list[str]:
+    rows = [g for g in games if g["family"] == "hinf" and "auto_start" in g]
+    if not rows:
+        return []
+    out = [
+        "",
+        '`init="auto"` for the K-leader on the benchmark games: the path its start took (`zero` when the '
+        "zero start is admissible), the stages, the start's distance ‖K₀ − K*‖/‖K*‖ to the equilibrium, "
+        'and the whole `solve(game, leader="K", init="auto")` over the default solve (L leads):',
+        "",
+        "| game | n | path | stages | distance | auto-K / default |",
+        "|---|--:|---|--:|--:|--:|",
+    ]
+    for g in rows:
+        a = g["auto_start"]
+        c = g["configurations"]
+        r = (
+            f"{c['auto-K']['median_s'] / c['default']['median_s']:.2f}"
+            if "median_s" in c.get("auto-K", {}) and "median_s" in c.get("default", {})
+            else "—"
+        )
+        dist = f"{a['distance']:.1e}" if "distance" in a and a["path"] != "zero" else "—"
+        out.append(f"| {label(g)} | {g['n']} | {a['path']} | {a.get('stages', 0)} | {dist} | {r} |")
+    return out
+
+
+def kernel_table(kernels: dict) -> list[str]:
+    kmethods = [m for m in KERNELS if any(k[0] == m for k in kernels)]
+    if not kmethods:
+        return []
+    out = [
+        "",
+        "The kernels on the GARE closed loop `A − B1K* − B2L*` of the random games (minimum time per call):",
+        "",
+        "| n | " + " | ".join(KERNELS[m] for m in kmethods) + " |",
+        "|---|" + "---|" * len(kmethods),
+    ]
+    for n in sorted({n for (_, n) in kernels}):
+        out.append(
+            f"| {n} | "
+            + " | ".join(fmt_time(kernels[(m, n)]["min_s"]) if (m, n) in kernels else "—" for m in kmethods)
+            + " |"
+        )
+    return out
+
+
+def split_lines(splits: dict) -> list[str]:
+    out = []
+    for m, sp in splits.items():
+        its = max(sp["iterations"], 1)
+        inside = sp["lyapunov_s"] + sp["riccati_s"]
+        out.append(
+            f"- Overhead at n = 200 on the random game, {m} (issue 6; instrumented, fastest of "
+            f"{sp['rounds'] - 1} rounds): per leader iteration {fmt_time(sp['total_s'] / its)}, of which "
+            f"Lyapunov/Riccati solves {fmt_time(inside / its)}; outside/inside = "
+            f"**{sp['outside_over_inside']:.2f}** (target ≤ 0.5: {_met(sp['outside_over_inside'] <= 0.5)})."
+        )
+    return out
+
+
+def extras_lines(extras: dict) -> list[str]:
+    out = []
+    for key in sorted(extras):
+        out += ["", *extras[key].get("markdown", [])]
+    return out
+
+
+def document(rep: dict) -> str:
+    games = rep["games"]
+    names = [n for n in CONFIGURATIONS if any(n in g["configurations"] for g in games)]
+    hinf = sorted(
+        (g for g in games if g["family"] == "hinf"), key=lambda g: (g["n"], g["system"], g["factor"])
+    )
+    rand = sorted((g for g in games if g["family"] == "random"), key=lambda g: g["n"])
+    lines = [*header(rep), "", "### Targets, from this run", ""]
+    lines += hinf_targets(games) + random_targets(games) + split_lines(rep["splits"])
+    lines += extras_lines(rep["extras"])
+    if hinf:
+        lines += ["", "### The benchmark games (COMPleib's H-infinity games at 1.1 and 2 γ*)"]
+        lines += grouped_tables(hinf, names)
+        lines += auto_table(hinf)
+    if rand:
+        lines += ["", "### The random games `random_game(0, n, 3, 2)`", ""]
+        lines += table(rand, [n for n in names if n != "auto-K"])
+    lines += kernel_table(rep["kernels"])
+    return "\n".join(lines) + "\n"
+
+
 def plot(rep: dict, path: Path) -> None:
-    import matplotlib
+    import matplotlib  # noqa: PLC0415 - only for the figure
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    runs = rep["runs"]
-    fig, ax = plt.subplots(figsize=(7.5, 5.0))
-    for m, label in METHODS.items():
-        pts = sorted((n, r["min_s"]) for (mm, n), r in runs.items() if mm == m)
-        if not pts:
-            continue
-        s = slope(runs, m)
-        style = "s--" if m in ("scipy-dare", "slycot-dare", "lqgame-gare") else "o-"  # direct solvers dashed
-        ax.loglog(
-            [p[0] for p in pts],
-            [p[1] for p in pts],
-            style,
-            label=f"{label.replace('`', '')}" + (f"  (slope {s:.2f})" if s is not None else ""),
-        )
-    sizes = sorted({n for (_, n) in runs})
-    if sizes:
-        ref = runs.get(("scipy-dare", SLOPE_RANGE[1]))
-        if ref is not None:
-            ns = np.array([n for n in sizes if n >= SLOPE_RANGE[0]], dtype=float)
+    shown = ("scipy-dare", "slycot-dare", "default", "qn-qn", "qn-qn-adaptive")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    for ax, family, title in (
+        (axes[0], "hinf", "benchmark games (H-infinity, 1.1 and 2 γ*)"),
+        (axes[1], "random", "random games random_game(0, n, 3, 2)"),
+    ):
+        games = sorted((g for g in rep["games"] if g["family"] == family), key=lambda g: g["n"])
+        for name in shown:
+            pts = [
+                (g["n"], g["configurations"][name]["median_s"])
+                for g in games
+                if "median_s" in g["configurations"].get(name, {})
+            ]
+            if not pts:
+                continue
+            style = "s--" if name in DIRECT else "o-"
+            if family == "hinf":
+                style = "s" if name in DIRECT else "o"
             ax.loglog(
-                ns, ref["min_s"] * (ns / SLOPE_RANGE[1]) ** 3, "k:", lw=1, label="n³ (through scipy at 400)"
+                [p[0] for p in pts],
+                [p[1] for p in pts],
+                style,
+                ms=4,
+                alpha=0.8,
+                label=SHORT[name].replace("`", ""),
             )
-    ax.set_xlabel("state dimension n")
-    ax.set_ylabel("wall time [s] (min over rounds, one BLAS thread)")
-    ax.set_title(f"Riccati solvers vs lqgame policy iteration ({cpu_name(rep['machine'])})", fontsize=9)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7.5, loc="upper left")
+        ax.set_xlabel("state dimension n")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("median wall time [s], one BLAS thread")
+    axes[1].legend(fontsize=8, loc="upper left")
+    fig.suptitle(f"lqgame against scipy and SLICOT ({cpu_name(rep['machine'])})", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -269,17 +408,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("json", type=Path, help="pytest-benchmark JSON of one run")
     ap.add_argument("--out", type=Path, default=HERE, help="directory for perf-scaling.png")
     ap.add_argument(
-        "--table", type=Path, default=TABLE, help="the table's file (default: docs/includes/perf-table.md)"
+        "--table", type=Path, default=TABLE, help="the include file (default: docs/includes/perf-table.md)"
     )
     args = ap.parse_args(argv)
     if not args.json.is_file():
         print(f"report: {args.json}: no such file (run make bench)", file=sys.stderr)
         return 2
     rep = load(args.json)
-    if not rep["runs"]:
-        print(f"report: {args.json} holds no scaling benchmarks", file=sys.stderr)
+    if not rep["games"]:
+        print(f"report: {args.json} holds no game benchmarks", file=sys.stderr)
         return 2
-    text = table(rep)
+    text = document(rep)
     args.out.mkdir(parents=True, exist_ok=True)
     args.table.parent.mkdir(parents=True, exist_ok=True)
     args.table.write_text(TABLE_HEADER + text, encoding="utf-8")

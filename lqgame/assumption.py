@@ -25,7 +25,7 @@ import numpy as np
 
 from .errors import AssumptionError
 from .game import LQGame
-from .linalg import is_stabilizable, max_eig, min_eig, symmetrize
+from .linalg import is_stabilizable, max_eig, min_eig, symmetric_norm2, symmetrize
 from .riccati import GARESolution, solve_gare
 
 __all__ = [
@@ -170,7 +170,7 @@ def _curvature(base: np.ndarray, E: np.ndarray, T: np.ndarray, scale: float) -> 
         return None, -np.inf
     if not np.all(np.isfinite(S)):
         return None, -np.inf
-    return _rel_min_eig(symmetrize(base + S), scale + np.linalg.norm(S, 2))
+    return _rel_min_eig(symmetrize(base + S), scale + symmetric_norm2(S))
 
 
 def _classify(
@@ -231,8 +231,8 @@ def assumption_report(game: LQGame) -> AssumptionReport:
     B1XB1, B2XB2, T = products
     E1 = symmetrize(game.R1 + B1XB1)
     E2 = symmetrize(game.R2 - B2XB2)
-    s1 = np.linalg.norm(game.R1, 2) + np.linalg.norm(B1XB1, 2)
-    s2 = np.linalg.norm(game.R2, 2) + np.linalg.norm(B2XB2, 2)
+    s1 = symmetric_norm2(game.R1) + symmetric_norm2(B1XB1)
+    s2 = symmetric_norm2(game.R2) + symmetric_norm2(B2XB2)
     E1_min, e1 = _rel_min_eig(E1, s1)
     E2_min, e2 = _rel_min_eig(E2, s2)
     O_min, o = _curvature(E2, E1, T, s2) if abs(e1) > MARGIN_RTOL else (None, -np.inf)

@@ -35,6 +35,7 @@ __all__ = [
     "solve_positive",
     "closed_loop_certificate",
     "symmetric_eig_extremes",
+    "symmetric_norm2",
     "min_eig",
     "max_eig",
     "is_stabilizable",
@@ -363,8 +364,21 @@ def symmetric_eig_extremes(M: np.ndarray) -> tuple[float, float]:
     """Smallest and largest eigenvalue of the symmetric part of ``M``."""
     if M.size == 0:
         return float("inf"), float("-inf")
+    if M.shape == (1, 1):  # a single input: the entry itself, without eigvalsh's overhead
+        v = float(M[0, 0])
+        return v, v
     w = np.linalg.eigvalsh(symmetrize(M))
     return float(w[0]), float(w[-1])
+
+
+def symmetric_norm2(M: np.ndarray) -> float:
+    """``||M||_2`` of a symmetric matrix, as the largest eigenvalue modulus of its symmetric part.
+
+    Equal to the largest singular value up to rounding (an eigenvalue decomposition of a symmetric
+    matrix instead of an SVD; the entry itself for a 1 x 1 matrix).
+    """
+    lo, hi = symmetric_eig_extremes(M)
+    return float(max(-lo, hi, 0.0))
 
 
 def min_eig(M: np.ndarray) -> float:

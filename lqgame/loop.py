@@ -121,10 +121,12 @@ class LeaderLoop:
         self.history: list[Iterate] = []
 
     # ---------------------------------------------------------------- the follower
-    def evaluate(self, L: np.ndarray, previous: LeaderState | None, follower_tol: float) -> LeaderState:
-        """The state at leader policy ``L``, the follower warm-started from the ``previous`` state."""
+    def evaluate(
+        self, L: np.ndarray, previous: LeaderState | None, follower_tol: float, warm: np.ndarray | None = None
+    ) -> LeaderState:
+        """The state at leader policy ``L``, the follower warm-started from ``previous`` (or from ``warm``)."""
         opts = self.options
-        warm = fallback = None
+        fallback = None
         if previous is not None:
             warm = previous.K
             try:  # the follower's Hewer step at the new L from the previous value matrix: one step ahead
@@ -185,14 +187,17 @@ class LeaderLoop:
                 )
         return None
 
-    def start(self, L0: np.ndarray) -> LeaderState:
-        """The state at ``L_0``; :class:`AssumptionError` unless the start is admissible."""
+    def start(self, L0: np.ndarray, follower_start: np.ndarray | None = None) -> LeaderState:
+        """The state at ``L_0``; :class:`AssumptionError` unless the start is admissible.
+
+        ``follower_start`` (the working game's frame) warm-starts the follower's first solve.
+        """
         opts = self.options
         if self.rule.prepare is not None:
             self.zeta = self.rule.prepare(self.work, L0, self.zeta)
         who = "player 2 (L)" if self.mirror else "player 1 (K)"
         try:
-            state = self.evaluate(L0, None, ADAPTIVE_MAX if opts.adaptive else self.ftol)
+            state = self.evaluate(L0, None, ADAPTIVE_MAX if opts.adaptive else self.ftol, follower_start)
             if opts.adaptive and self.start_violation(state) is not None:
                 state = self.tighten(state, self.ftol)  # judge the start by the accurate best response
         except NotStabilizingError as exc:
@@ -325,10 +330,15 @@ class LeaderLoop:
         )
 
     # ---------------------------------------------------------------- the run
-    def run(self, L0: np.ndarray) -> Result:
-        """Run from the leader's policy ``L_0`` (``K_0`` when K leads; the user's coordinates) to a stop."""
+    def run(self, L0: np.ndarray, follower_start: np.ndarray | None = None) -> Result:
+        """Run from the leader's policy ``L_0`` (``K_0`` when K leads; the user's coordinates) to a stop.
+
+        ``follower_start``, the follower's policy (user coordinates), warm-starts its first solve.
+        """
         opts, rule = self.options, self.rule
-        state = self.start(self.game.folded_policy(opts.leader, L0))
+        follower = "K" if opts.leader == "L" else "L"
+        warm = None if follower_start is None else self.game.folded_policy(follower, follower_start)
+        state = self.start(self.game.folded_policy(opts.leader, L0), warm)
         floor = FloorDetector()
         eta_used: float | None = None
         j = 0
@@ -373,6 +383,12 @@ def run_loop(
     *,
     report: AssumptionReport | None = None,
     callback: Callable[[Iterate], None] | None = None,
+    follower_start: np.ndarray | None = None,
 ) -> Result:
-    """Run the leader-follower loop from ``L_0`` (``K_0`` when K leads) with validated ``options``."""
-    return LeaderLoop(game, options, report, callback).run(np.asarray(L0, dtype=float))
+    """Run the leader-follower loop from ``L_0`` (``K_0`` when K leads) with validated ``options``.
+
+    ``follower_start`` (the follower's policy, user coordinates) warm-starts the follower's first
+    solve; it changes the cost, not the answer.
+    """
+    loop = LeaderLoop(game, options, report, callback)
+    return loop.run(np.asarray(L0, dtype=float), follower_start)

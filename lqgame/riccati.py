@@ -245,7 +245,7 @@ class _RefinementFailed(Exception):
 
 
 def solve_follower_riccati(
-    game: LQGame, L: np.ndarray, *, warm_start=None, spectrum: bool = True
+    game: LQGame, L: np.ndarray, *, warm_start=None, spectrum: bool = True, direct: bool = True
 ) -> FollowerRiccatiSolution:
     """Best response of player 1 to ``L`` through its Riccati equation (ERRATA 6).
 
@@ -278,6 +278,10 @@ def solve_follower_riccati(
         Compute the closed loop's eigenvalues (``closed_loop_eigenvalues``); with False the returned
         gain's stability is certified by squaring the closed loop instead, which is cheaper at large
         ``n``, and ``closed_loop_eigenvalues`` may be None.
+    direct : bool
+        With False, only Hewer's iteration from ``warm_start`` is tried (no direct solve): a cheap
+        probe, which raises :class:`NotStabilizingError` where no warm start is stabilizing or the
+        iteration does not settle, even if the equation has a stabilizing solution.
 
     Raises
     ------
@@ -298,12 +302,12 @@ def solve_follower_riccati(
         warm = (game.folded_policy("K", np.asarray(warm_start, dtype=float)),)
     else:
         warm = tuple(game.folded_policy("K", np.asarray(K0, dtype=float)) for K0 in warm_start)
-    sol = _follower_riccati(std, game.folded_policy("L", L), warm, spectrum)
+    sol = _follower_riccati(std, game.folded_policy("L", L), warm, spectrum, direct)
     return sol if std is game else dataclasses.replace(sol, K=game.user_policy("K", sol.K))
 
 
 def _follower_riccati(
-    game: LQGame, L: np.ndarray, warm: tuple[np.ndarray, ...] = (), spectrum: bool = True
+    game: LQGame, L: np.ndarray, warm: tuple[np.ndarray, ...] = (), spectrum: bool = True, direct: bool = True
 ) -> FollowerRiccatiSolution:
     """:func:`solve_follower_riccati` on a game of the paper's form (``warm``: the starts, in order)."""
     problem = _FollowerProblem(game, L)
@@ -316,6 +320,8 @@ def _follower_riccati(
             return _refine_follower(problem, K0, WARM_MAX_STEPS, spectrum, first)
         except NotStabilizingError:
             break  # not settled, or rejected: the direct solve decides (and words any error)
+    if not direct:
+        raise NotStabilizingError("no warm start of the follower's Riccati solve was stabilizing and settled")
     for X0 in _doubling_candidates(problem.A_L, game.B1, problem.Qt, game.R1):
         if X0 is None:
             continue
@@ -372,8 +378,10 @@ def _hewer_step(problem: _FollowerProblem, K: np.ndarray) -> tuple[np.ndarray, n
     B1X = game.B1.T @ X
     BXB = symmetrize(B1X @ game.B1)
     E = game.R1 + BXB  # symmetric: R1 is
-    E_min = float(np.linalg.eigvalsh(E)[0])
-    BXB_norm = float(np.max(np.abs(np.linalg.eigvalsh(BXB))))  # ||B1'XB1||_2 of the symmetric m1 x m1 matrix
+    if E.shape[0] == 1:  # one input: no eigenvalue decomposition needed
+        E_min, BXB_norm = float(E[0, 0]), abs(float(BXB[0, 0]))
+    else:  # ||B1'XB1||_2 of the symmetric m1 x m1 matrix
+        E_min, BXB_norm = float(np.linalg.eigvalsh(E)[0]), float(np.max(np.abs(np.linalg.eigvalsh(BXB))))
     if not E_min > 1e3 * EPS * (problem.R1_norm + BXB_norm):
         raise NotStabilizingError(
             f"R1 + B1'XB1 is not positive definite at an iterate of the refinement, so neither at the "
@@ -453,15 +461,22 @@ class GARESolution:
 
 
 def _stacked(game: LQGame) -> tuple[np.ndarray, np.ndarray]:
-    B = np.hstack([game.B1, game.B2])
-    R = sla.block_diag(game.R1, -game.R2)
-    return B, R
+    """``B = [B1 B2]`` and ``R = blkdiag(R1, -R2)``."""
+    m1 = game.m1
+    R = np.zeros((m1 + game.m2, m1 + game.m2))  # scipy's block_diag costs 50 us on these small blocks
+    R[:m1, :m1] = game.R1
+    R[m1:, m1:] = -game.R2
+    return np.hstack([game.B1, game.B2]), R
 
 
 def gare_residual(game: LQGame, X: np.ndarray) -> float:
     """Relative residual of the GARE ``A'XA - X + Q - A'XB (R + B'XB)^{-1} B'XA`` at ``X`` (folded game)."""
     game = game.folded()
-    B, R = _stacked(game)
+    return _gare_residual(game, *_stacked(game), X)
+
+
+def _gare_residual(game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray) -> float:
+    """:func:`gare_residual` on a game of the paper's form, with ``B`` and ``R`` of :func:`_stacked`."""
     G = R + B.T @ X @ B
     BXA = B.T @ X @ game.A
     AXA = game.A.T @ X @ game.A
@@ -607,7 +622,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
     A_cl = game.A - B @ KL
     eig = eigenvalues(A_cl)
     rho = float(np.max(np.abs(eig)))
-    residual = gare_residual(game, X)
+    residual = _gare_residual(game, B, R, X)
     if not (rho < 1.0 and np.all(np.isfinite(KL)) and residual <= RESIDUAL_RTOL):
         raise _RefinementFailed(
             f"the best candidate has relative residual {residual:.3g} and spectral radius {rho:.6g}"

@@ -34,12 +34,13 @@ import scipy.linalg as sla
 from . import validation as check
 from .assumption import AssumptionReport, assumption_report, side_gap, side_tolerance
 from .errors import AssumptionError, InvalidOptionError, NotStabilizingError
+from .followers import respond
 from .game import LQGame
-from .leaders import LEADERS
+from .leaders import LEADER_UPDATES, LEADERS, LeaderState
 from .linalg import symmetric_eig_extremes, symmetrize
 from .loop import LoopOptions, run_loop
 from .policy import O_matrix, as_policy
-from .riccati import solve_follower_riccati
+from .riccati import best_response_gain, solve_follower_riccati
 
 __all__ = [
     "StartReport",
@@ -112,7 +113,14 @@ def _as_policy(game: LQGame, leader: str, policy) -> np.ndarray:
     return as_policy(policy, shape, "policy", f"{leader}-leader")
 
 
-def admissibility(game: LQGame, leader: str, policy, report: AssumptionReport | None = None) -> StartReport:
+def admissibility(
+    game: LQGame,
+    leader: str,
+    policy,
+    report: AssumptionReport | None = None,
+    *,
+    follower_start: np.ndarray | None = None,
+) -> StartReport:
     """Check the start conditions of ERRATA's last section for a leader's initial policy.
 
     For ``leader="L"`` and ``L0 = policy``: the follower's Riccati equation
@@ -132,6 +140,10 @@ def admissibility(game: LQGame, leader: str, policy, report: AssumptionReport | 
     report : AssumptionReport, optional
         The game's :func:`lqgame.assumption_report`; without it (or when it has
         no GARE solution) ``X_0 <= X*`` is not checked.
+    follower_start : array_like, optional
+        A guess of the follower's best response (``K`` when L leads, ``L`` when K leads), where
+        its Riccati solve starts Hewer's iteration (:func:`lqgame.solve_follower_riccati`): it
+        saves time, it does not change the answer.
 
     Returns
     -------
@@ -156,13 +168,22 @@ def admissibility(game: LQGame, leader: str, policy, report: AssumptionReport | 
     check.instance("game", game, LQGame, "an LQGame")
     leader = check.choice("leader", leader, LEADERS)
     P = _as_policy(game, leader, policy)
+    return _admissibility(game, leader, P, report, follower_start)
+
+
+def _admissibility(game, leader, P, report, follower_start, direct: bool = True) -> StartReport:
+    """:func:`admissibility` of a checked policy; ``direct=False`` solves the follower's Riccati equation
+    only by Hewer's iteration from ``follower_start`` (:func:`lqgame.solve_follower_riccati`)."""
     mirror = leader == "K"
     std = game.folded()  # a discount or cross terms: checked on the folded game, in its coordinates
     work = std.mirrored() if mirror else std
     P = game.folded_policy(leader, P)
     follower = "player 2 (L)" if mirror else "player 1 (K)"
+    warm = None
+    if follower_start is not None:
+        warm = game.folded_policy("L" if mirror else "K", np.asarray(follower_start, dtype=float))
     try:
-        sol = solve_follower_riccati(work, P)
+        sol = solve_follower_riccati(work, P, warm_start=warm, spectrum=False, direct=direct)
     except NotStabilizingError as exc:
         return StartReport(
             leader=leader,
@@ -267,6 +288,102 @@ def fixed_value_game(game: LQGame, t: float, X_star: np.ndarray) -> LQGame:
 PATHS = ("discount", "fixed-value")
 
 
+#: the last stage, solved on to its equilibrium when its policy is not admissible for the game, stops here:
+#: the loop's quasi-Newton leader converges quadratically, so a stage that has not converged in this many
+#: iterations will not
+STAGE_MAX_ITER = 50
+
+
+def _stage_policy(stage: LQGame, leader: str, policy: np.ndarray, follower, tol: float, steps: int):
+    """At most ``steps`` iterations of the loop (quasi-Newton leader, exact follower) on a stage, to ``tol``.
+
+    ``follower`` (the follower's last best response, or None) warm-starts the follower's first solve.
+    Returns ``(policy, follower)`` of the last iterate, which the loop has checked (the follower's best
+    response exists and ``O`` is positive definite there), or ``(None, None)`` when ``policy`` is not an
+    admissible start for the stage (the loop's start checks), an iterate left the admissible set, or the
+    run stopped otherwise.
+    """
+    options = LoopOptions(leader=leader, update="quasi-newton", follower="exact", tol=tol, max_iter=steps)
+    try:
+        res = run_loop(stage, policy, options, follower_start=follower)
+    except (AssumptionError, NotStabilizingError):
+        return None, None
+    if not (res.converged or res.iterations == steps):
+        return None, None
+    lead, follow = (res.L, res.K) if leader == "L" else (res.K, res.L)
+    return np.array(lead), np.array(follow)
+
+
+class _Path:
+    """Where a homotopy path stands: the stage ``t``, the policy there and the follower's answer to it.
+
+    The stages and the game are of the paper's form (folded), so their coordinates are the user's.
+    """
+
+    def __init__(self, game: LQGame, leader: str, report: AssumptionReport, tol: float):
+        self.game, self.leader, self.report, self.tol = game, leader, report, tol
+        shape = (game.m2, game.n) if leader == "L" else (game.m1, game.n)
+        self.policy, self.follower = np.zeros(shape), None  # the equilibrium of every path's stage t = 0
+        self.t, self.stage, self.settled = 0.0, None, True
+
+    def advance(self, stage: LQGame, t: float) -> str:
+        """One quasi-Newton step of the leader on ``stage`` (at ``t``) from the policy; why not, or ``""``.
+
+        The follower's best response at the policy is warm-started from its last answer; it must exist
+        and ``O`` be positive definite there (the loop's start conditions). The new policy
+        ``L + O^{-1} V`` is checked by the next stage, or by the game itself.
+        """
+        work = stage.mirrored() if self.leader == "K" else stage
+        try:
+            warm = self.follower
+            if (
+                warm is not None
+            ):  # the probe: where Hewer's iteration from the last answer fails, so does the step
+                warm = solve_follower_riccati(
+                    work, self.policy, warm_start=warm, spectrum=False, direct=False
+                ).K
+            response = respond(work, self.policy, warm_start=warm, spectrum=False)
+        except NotStabilizingError as exc:
+            return f"the follower has no stabilizing best response there ({exc})"
+        state = LeaderState(work, self.policy, response)
+        if not state.O_min > 0:
+            return f"O is not positive definite there (smallest eigenvalue {state.O_min:.6g})"
+        new = LEADER_UPDATES["quasi-newton"].propose(state, 0.5)
+        try:  # the follower's quasi-Newton step at the new policy: its next warm start
+            self.follower = best_response_gain(work, new, state.X)
+        except (np.linalg.LinAlgError, ValueError):
+            self.follower = state.K
+        self.policy, self.stage, self.t, self.settled = new, stage, t, False
+        return ""
+
+    def admissible(self, direct: bool = False) -> StartReport:
+        """Whether the policy is an admissible start for the game; ``direct=False``: the probe, whose
+        follower is solved only by Hewer's iteration from its last answer (it may miss a solution)."""
+        direct = direct or self.follower is None
+        return _admissibility(self.game, self.leader, self.policy, self.report, self.follower, direct)
+
+    def settle(self) -> bool:
+        """Solve the current stage on to its equilibrium (once); whether the policy changed."""
+        if self.settled or self.stage is None:
+            return False
+        self.settled = True
+        solved, answer = _stage_policy(
+            self.stage, self.leader, self.policy, self.follower, self.tol, STAGE_MAX_ITER
+        )
+        if solved is None:
+            return False
+        self.policy, self.follower = solved, answer
+        return True
+
+
+def _reach_the_game(path: _Path) -> StartReport:
+    """The check at ``t = 1``; when it fails, the last stage is solved on to its equilibrium and rechecked."""
+    start = path.admissible()
+    if not start.admissible and path.settle():
+        start = path.admissible()
+    return start
+
+
 def _anneal(
     game: LQGame,
     leader: str,
@@ -279,45 +396,45 @@ def _anneal(
     trace: list | None,
     path: str,
 ) -> tuple[np.ndarray | None, str]:
-    """Follow ``stage_game(t)``, ``0 < t < 1``, to the game; return (admissible start or None, why not)."""
-    shape = (game.m2, game.n) if leader == "L" else (game.m1, game.n)
-    policy = np.zeros(shape)  # the equilibrium of every path's stage t = 0
-    t, dt = 0.0, 1.0
-    why = ""
+    """Follow ``stage_game(t)``, ``0 < t < 1``, to the game; return (admissible start or None, why not).
+
+    Each stage takes one quasi-Newton step of the leader from the current policy (:meth:`_Path.advance`:
+    the loop's start conditions decide whether the step is taken), so no stage needs an Assumption 1
+    report of its own, nor a solve to convergence. Each new policy is checked once against the game
+    itself (``t = 1``) with :func:`admissibility`'s conditions and the game's report; when that fails,
+    the last stage is solved on to convergence (its stabilizing GARE point, the only stationary point
+    with a stabilizing closed loop) and checked again, and the next stage is halfway to the game. The
+    follower's best responses along the way are warm-started from its last answer and, where Hewer's
+    iteration from there fails, counted as failures without a direct solve (a probe: failures are
+    frequent and a direct solve that finds none costs several); a path that stops gets a direct check.
+    """
+    state = _Path(game, leader, report, tol)
+    dt, checked, why = 0.5, True, ""  # the zero policy's check at t = 1 failed already (the caller's)
     for _ in range(max_trials):
-        t_try = min(1.0, t + dt)
-        stage = game if t_try == 1.0 else stage_game(t_try)
-        stage_report = report if t_try == 1.0 else assumption_report(stage)
-        if leader not in stage_report.leaders:
-            why = f"at t={t_try:.6g} the leader's side of Assumption 1 fails ({stage_report.reason})"
+        if state.t + dt >= 1.0:
+            if not checked:
+                checked = True
+                start = _reach_the_game(state)
+                if start.admissible:
+                    return state.policy, ""
+                why = f"at t=1 the last stage's policy is not admissible ({start.reason})"
+            dt = 0.5 * (1.0 - state.t)
         else:
-            start = admissibility(stage, leader, policy, stage_report)
-            if start.admissible:
-                if t_try == 1.0:
-                    return policy, ""
-                try:
-                    res = run_loop(
-                        stage,
-                        policy,
-                        LoopOptions(leader=leader, update="quasi-newton", follower="exact", tol=tol),
-                    )
-                except (AssumptionError, NotStabilizingError) as exc:
-                    res, failure = None, str(exc)
-                else:
-                    failure = res.reason
-                if res is not None and res.converged:
-                    policy = np.array(res.L if leader == "L" else res.K)
-                    if trace is not None:
-                        trace.append((path, t_try, res.iterations))
-                    t, dt = t_try, 2.0 * dt
-                    continue
-                why = f"the stage t={t_try:.6g} did not converge ({failure})"
-            else:
-                why = f"at t={t_try:.6g} the previous stage's equilibrium is not admissible ({start.reason})"
-        dt *= 0.5
+            failure = state.advance(stage_game(state.t + dt), state.t + dt)
+            if not failure:
+                if trace is not None:
+                    trace.append((path, state.t, 1))
+                dt, checked = 2.0 * dt, False
+                continue
+            why = f"the stage t={state.t + dt:.6g} failed from the previous stage's policy ({failure})"
+            dt *= 0.5
         if dt < min_step:
-            return None, f"stopped at t={t:.6g} (step below {min_step:.3g}): {why}"
-    return None, f"gave up after {max_trials} trials, at t={t:.6g}: {why}"
+            break
+    else:
+        return None, f"gave up after {max_trials} trials, at t={state.t:.6g}: {why}"
+    if state.admissible(direct=True).admissible:
+        return state.policy, ""  # what the probes missed
+    return None, f"stopped at t={state.t:.6g} (step below {min_step:.3g}): {why}"
 
 
 def auto_start(

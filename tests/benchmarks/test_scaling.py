@@ -1,20 +1,11 @@
-"""Wall time, iterations and accuracy of direct Riccati solvers and of lqgame's policy iterations.
+"""Every configuration on the random games ``random_game(0, n, 3, 2)``, and the kernels they are made of.
 
-One benchmark per (method, n) on ``random_game(0, n, 3, 2)``; ``benchmarks/report.py`` turns
-the saved JSON into the table and the scaling plot. Methods:
-
-- ``scipy-dare``: ``scipy.linalg.solve_discrete_are`` on the GARE (``B = [B1 B2]``,
-  ``R = blkdiag(R1, -R2)``), nothing else.
-- ``slycot-dare``: ``control.dare(..., method="slycot")``, i.e. SLICOT's ``SG02AD``
-  (the benchmark checks that SLICOT was called).
-- ``lqgame-gare``: :func:`lqgame.solve_gare` (doubling, Newton refinement, stability and
-  residual checks, closed-loop spectrum and ``Y*``).
-- ``qn-exact``, ``qn-qn``, ``qn-qn-adaptive``, ``ng-exact``: :func:`lqgame.solve` with
-  ``check=False`` (no Assumption-1 report, i.e. no GARE solve inside), L leads from
-  ``L_0 = 0``: quasi-Newton leader with the exact (Riccati) follower; quasi-Newton
-  leader with the quasi-Newton follower warm-started from the previous best response
-  (policy iterations only), with the default follower tolerance and with
-  ``follower_tol="adaptive"``; natural-gradient leader with the exact follower.
+One benchmark per size ``n``; inside it the configurations of
+:data:`~tests.benchmarks.methods.CONFIGURATIONS` (all but ``init="auto"``: these games' zero start is
+admissible) are timed interleaved (:func:`~tests.benchmarks.methods.time_interleaved`), with their
+iteration counts and their accuracy against ``X*``, lqgame's refined GARE solution. L leads from
+``L_0 = 0``. ``benchmarks/report.py`` turns the saved JSON into the tables and the plot. The kernels
+(a Lyapunov solve, scipy's, the eigenvalues, one product) are timed on the GARE closed loop.
 """
 
 from __future__ import annotations
@@ -28,23 +19,11 @@ import scipy.linalg as sla
 import lqgame
 import lqgame.linalg
 
-from .conftest import SEED, SIZES, case_for
+from .conftest import M1, M2, SEED, SIZES, case_for
+from .methods import CONFIGURATIONS, environment, time_interleaved
 
-#: rounds per benchmark, by size (the largest runs are seconds each)
-ROUNDS = {10: 7, 50: 7, 100: 5, 200: 3, 400: 2}
-#: the natural-gradient leader needs tens of iterations, each an exact follower solve
-NG_ROUNDS = {10: 5, 50: 5, 100: 3, 200: 2, 400: 1}
-
-SOLVE_OPTIONS = {
-    "qn-exact": dict(update="quasi-newton", follower="exact"),
-    "qn-qn": dict(update="quasi-newton", follower="quasi-newton"),
-    "qn-qn-adaptive": dict(update="quasi-newton", follower="quasi-newton", follower_tol="adaptive"),
-    "ng-exact": dict(update="natural-gradient", follower="exact"),
-}
-
-
-def _stacked(game):
-    return np.hstack([game.B1, game.B2]), sla.block_diag(game.R1, -game.R2)
+#: rounds per size (the largest runs are seconds each)
+ROUNDS = {10: 20, 50: 7, 100: 5, 200: 3, 400: 2}
 
 
 def _run(benchmark, method: str, n: int, fn, rounds: int):
@@ -55,63 +34,41 @@ def _run(benchmark, method: str, n: int, fn, rounds: int):
     return out
 
 
-@pytest.mark.parametrize("n", SIZES)
-def test_scipy_dare(benchmark, n):
-    case = case_for(n)
-    g = case.game
-    B, R = _stacked(g)
-    X = _run(benchmark, "scipy-dare", n, lambda: sla.solve_discrete_are(g.A, B, g.Q, R), ROUNDS[n])
-    benchmark.extra_info.update(case.accuracy(X), iterations=0, follower_iterations=0)
-    assert benchmark.extra_info["rel_error"] < 1e-8
+def _configurations() -> list[str]:
+    names = [c for c in CONFIGURATIONS if c != "auto-K"]
+    try:
+        import control  # noqa: F401
+        import slycot  # noqa: F401
+    except ImportError:
+        names.remove("slycot-dare")
+    return names
 
 
 @pytest.mark.parametrize("n", SIZES)
-def test_slycot_dare(benchmark, n, monkeypatch):
-    control = pytest.importorskip("control")
-    slycot = pytest.importorskip("slycot")
-    calls = []
-    real = slycot.sg02ad
-
-    def counted(*args, **kwargs):
-        calls.append(1)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(slycot, "sg02ad", counted)  # control.dare imports it from slycot at call time
+def test_random_game(benchmark, n):
     case = case_for(n)
-    g = case.game
-    B, R = _stacked(g)
-    X, _, _ = _run(
-        benchmark, "slycot-dare", n, lambda: control.dare(g.A, B, g.Q, R, method="slycot"), ROUNDS[n]
-    )
-    assert calls, "control.dare did not call SLICOT's sg02ad"
+    results = {}
+    load0 = os.getloadavg()[0]
+
+    def run():
+        results.update(time_interleaved(case.game, case.X_star, _configurations(), ROUNDS[n]))
+
+    benchmark.group = "random games"
+    benchmark.pedantic(run, rounds=1, iterations=1)
     benchmark.extra_info.update(
-        case.accuracy(np.asarray(X)), iterations=0, follower_iterations=0, slicot_calls=len(calls)
+        family="random",
+        system=f"random_game({SEED}, {n}, {M1}, {M2})",
+        n=n,
+        m1=M1,
+        m2=M2,
+        spectral_radius=case.gare.spectral_radius,
+        reference_residual=case.gare.residual,
+        rounds=ROUNDS[n],
+        configurations=results,
+        loadavg_before=load0,
+        loadavg_after=os.getloadavg()[0],
+        **environment(),
     )
-    assert benchmark.extra_info["rel_error"] < 1e-8
-
-
-@pytest.mark.parametrize("n", SIZES)
-def test_lqgame_gare(benchmark, n):
-    case = case_for(n)
-    sol = _run(benchmark, "lqgame-gare", n, lambda: lqgame.solve_gare(case.game), ROUNDS[n])
-    benchmark.extra_info.update(case.accuracy(sol.X), iterations=0, follower_iterations=0)
-    assert benchmark.extra_info["rel_error"] < 1e-10
-
-
-@pytest.mark.parametrize("n", SIZES)
-@pytest.mark.parametrize("method", list(SOLVE_OPTIONS))
-def test_lqgame_solve(benchmark, method, n):
-    case = case_for(n)
-    opts = SOLVE_OPTIONS[method]
-    rounds = NG_ROUNDS[n] if method == "ng-exact" else ROUNDS[n]
-    r = _run(benchmark, method, n, lambda: lqgame.solve(case.game, leader="L", check=False, **opts), rounds)
-    assert r.converged, r.reason
-    benchmark.extra_info.update(
-        case.accuracy(r.X),
-        iterations=r.iterations,
-        follower_iterations=int(sum(it.follower_iterations for it in r.history)),
-    )
-    assert benchmark.extra_info["rel_error"] <= 1e-10
 
 
 KERNELS = ("lyapunov-doubling", "lyapunov-scipy", "eigvals", "gemm")
