@@ -332,11 +332,73 @@ def split_lines(splits: dict) -> list[str]:
     return out
 
 
-def extras_lines(extras: dict) -> list[str]:
+THREAD_TARGET = 1.2
+
+
+def auto_lines(study: dict) -> list[str]:
+    """The targets of ``init="auto"`` on the suite's draws and the strategies' set."""
     out = []
-    for key in sorted(extras):
-        out += ["", *extras[key].get("markdown", [])]
+    for key, what in (
+        ("survey", "the suite's draws (`rescue_survey`, seeds 0 and 1)"),
+        ("strategies", "the strategies' seeded set"),
+    ):
+        pairs = study.get(key)
+        if not pairs:
+            continue
+        res = [p for p in pairs if p["rescued"]]
+        nash = [p for p in pairs if p["point"] == "nash"]
+        ratios = np.array([p["t_auto_solve"] / p["t_reference"] for p in res]) if res else np.array([np.nan])
+        paths = {}
+        for p in res:
+            paths[p["path"]] = paths.get(p["path"], 0) + 1
+        n_ok = int(np.sum(ratios <= AUTO_TARGET))
+        rescued_nash = sum(p["point"] == "nash" for p in res)
+        same = sum(p.get("same_point", False) for p in res)
+        dist = [p["distance"] for p in res] or [np.nan]
+        out.append(
+            f'- `init="auto"` on {what}: the zero start fails for {len(pairs)} (game, leader) pairs; '
+            f"**{len(res)} rescued** ({rescued_nash} of the {len(nash)} on Nash games; {same} runs from the "
+            "start end at the GARE solution; paths "
+            + ", ".join(f"{k} {v}" for k, v in sorted(paths.items()))
+            + f"; the start's distance to the equilibrium: median {np.median(dist):.2g}, "
+            f"smallest {min(dist):.2g}). Cost, `solve(init="auto")` over the '
+            f"reference solve: median **{np.nanmedian(ratios):.2f}**, 90th percentile "
+            f"{np.nanpercentile(ratios, 90):.1f}; {n_ok} of {len(res)} within 3×: {_met(n_ok == len(res))}."
+        )
     return out
+
+
+def threads_lines(study: dict) -> tuple[list[str], list[str]]:
+    """The BLAS threads' target line and table, from the study's medians."""
+    res = study.get("results", {})
+    if not res:
+        return [], []
+    worst = max(res.items(), key=lambda kv: kv[1]["default"] / min(kv[1].values()))
+    w = worst[1]["default"] / min(worst[1].values())
+    n_ok = sum(v["default"] / min(v.values()) <= THREAD_TARGET for v in res.values())
+    target = [
+        f"- BLAS threads: the default environment (no thread variable set; lqgame's policy: "
+        f"{study.get('policy', '?')}) at most 1.2× the best of 1 and 2 threads: within in {n_ok} of "
+        f"{len(res)} cases, worst {w:.2f} ({worst[0]}): {_met(n_ok == len(res))}."
+    ]
+    libs = ", ".join(f"{b['internal_api']} with {b['num_threads']} threads" for b in study.get("blas", []))
+    table = [
+        "",
+        f"BLAS threads (`random_game(0, n, 3, 2)`; BLAS libraries: {libs}; {study.get('cores')} cores, "
+        f"load {study.get('loadavg', 0):.2f} at the start; `competing`: beside one more process that keeps a "
+        "core busy). Median times, each over the best setting's in brackets:",
+        "",
+        "| scenario | n | call | 1 thread | 2 threads | default |",
+        "|---|--:|---|--:|--:|--:|",
+    ]
+    for key, v in res.items():
+        scenario, n, call = key.split("/")
+        best = min(v.values())
+        cells = " | ".join(
+            f"{fmt_time(v[s])} ({v[s] / best:.2f})" for s in ("threads=1", "threads=2", "default")
+        )
+        table.append(f"| {scenario} | {n} | `{call}` | {cells} |")
+    return target, table
 
 
 def document(rep: dict) -> str:
@@ -347,8 +409,9 @@ def document(rep: dict) -> str:
     )
     rand = sorted((g for g in games if g["family"] == "random"), key=lambda g: g["n"])
     lines = [*header(rep), "", "### Targets, from this run", ""]
-    lines += hinf_targets(games) + random_targets(games) + split_lines(rep["splits"])
-    lines += extras_lines(rep["extras"])
+    thread_target, thread_table = threads_lines(rep["extras"].get("threads", {}))
+    lines += hinf_targets(games) + auto_lines(rep["extras"].get("auto", {})) + thread_target
+    lines += random_targets(games) + split_lines(rep["splits"])
     if hinf:
         lines += ["", "### The benchmark games (COMPleib's H-infinity games at 1.1 and 2 γ*)"]
         lines += grouped_tables(hinf, names)
@@ -356,15 +419,15 @@ def document(rep: dict) -> str:
     if rand:
         lines += ["", "### The random games `random_game(0, n, 3, 2)`", ""]
         lines += table(rand, [n for n in names if n != "auto-K"])
-    lines += kernel_table(rep["kernels"])
+    lines += kernel_table(rep["kernels"]) + thread_table
     return "\n".join(lines) + "\n"
 
 
 def plot(rep: dict, path: Path) -> None:
-    import matplotlib  # noqa: PLC0415 - only for the figure
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     shown = ("scipy-dare", "slycot-dare", "default", "qn-qn", "qn-qn-adaptive")
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)

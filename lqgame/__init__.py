@@ -15,7 +15,10 @@ Quick start
 (True, True)
 """
 
+from importlib.util import find_spec as _find_spec
+
 from . import riccati as _riccati
+from . import threads as _threads
 from .assumption import MARGIN_RTOL, START_RTOL, AssumptionReport, assumption_report
 from .errors import AssumptionError, InvalidGameError, InvalidOptionError, LQGameError, NotStabilizingError
 from .followers import BestResponse, FollowerIterate, best_response
@@ -44,8 +47,28 @@ from .riccati import (
 )
 from .solve import solve
 from .starts import StartReport, admissibility, auto_start
+from .threads import set_blas_threads
 
 __version__ = "0.1.0"
+
+
+def _threadpoolctl_limiter():
+    """threadpoolctl's limit on every loaded BLAS library (numpy's and scipy's); its controller made once."""
+    controller = None
+
+    def limit(k: int):
+        nonlocal controller
+        if controller is None:
+            from threadpoolctl import ThreadpoolController  # an optional dependency, imported on first use
+
+            controller = ThreadpoolController()
+        return controller.limit(limits=k, user_api="blas")
+
+    return limit
+
+
+if _find_spec("threadpoolctl") is not None:
+    _threads.install(_threadpoolctl_limiter())
 
 # Names that moved to lqgame.assumption stay importable from lqgame.riccati, where they lived
 # before (set here, at the top of the layers, so that riccati itself imports nothing above it).
@@ -95,6 +118,8 @@ __all__ = [
     "natural_gradients",
     "O_matrix",
     "hessian_value_function",
+    # BLAS threads
+    "set_blas_threads",
     # errors
     "LQGameError",
     "InvalidGameError",

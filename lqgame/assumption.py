@@ -27,6 +27,7 @@ from .errors import AssumptionError
 from .game import LQGame
 from .linalg import is_stabilizable, max_eig, min_eig, symmetric_norm2, symmetrize
 from .riccati import GARESolution, solve_gare
+from .threads import blas_threads
 
 __all__ = [
     "AssumptionReport",
@@ -210,6 +211,12 @@ def assumption_report(game: LQGame) -> AssumptionReport:
     >>> rep.point, rep.leaders
     ('nash', ('L', 'K'))
     """
+    with blas_threads(game.n):
+        return _report(game)
+
+
+def _report(game: LQGame) -> AssumptionReport:
+    """:func:`assumption_report` under the BLAS thread limit."""
     user, game = game, game.folded()
     try:
         gare = solve_gare(user)

@@ -124,7 +124,7 @@ class LeaderLoop:
     def evaluate(
         self, L: np.ndarray, previous: LeaderState | None, follower_tol: float, warm: np.ndarray | None = None
     ) -> LeaderState:
-        """The state at leader policy ``L``, the follower warm-started from ``previous`` (or from ``warm``)."""
+        """The state at leader policy ``L``; the follower warm-started from ``previous`` (else ``warm``)."""
         opts = self.options
         fallback = None
         if previous is not None:

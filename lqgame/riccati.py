@@ -35,6 +35,7 @@ from .linalg import (
     symmetrize,
     try_value_lyapunov,
 )
+from .threads import blas_threads
 
 __all__ = [
     "follower_riccati_map",
@@ -534,7 +535,8 @@ def solve_gare(game: LQGame) -> GARESolution:
     (True, True)
     """
     std = game.folded()
-    sol = _gare(std)
+    with blas_threads(game.n):
+        sol = _gare(std)
     if std is game:
         return sol
     return dataclasses.replace(sol, K=game.user_policy("K", sol.K), L=game.user_policy("L", sol.L))

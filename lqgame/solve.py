@@ -22,6 +22,7 @@ from .loop import DEFAULT_MAX_ITER, LoopOptions, run_loop
 from .policy import as_policy
 from .results import Iterate, Result
 from .starts import auto_start
+from .threads import blas_threads
 
 __all__ = ["solve", "Result", "Iterate", "LEADERS", "DEFAULT_MAX_ITER", "START_RTOL", "loop_options"]
 
@@ -162,7 +163,8 @@ def solve(
         ``zeta`` of Zhang et al.'s set ``Omega = {L : Q - L'R2L >= zeta I}``
         (projected-gradient only); default ``1e-3 lambda_min(Q)``.
     callback : callable, optional
-        Called with every :class:`Iterate` as it is computed (how loggers observe a run).
+        Called with every :class:`Iterate` as it is computed (how loggers observe a run). It runs
+        under the run's BLAS thread limit (:mod:`lqgame.threads`).
     follower_tol : float, "adaptive" or None
         Relative tolerance of an iterative follower (default ``t = max(tol/100, 1e-13)``).
         ``"adaptive"`` (natural-gradient and quasi-Newton updates with an iterative
@@ -185,6 +187,12 @@ def solve(
     Returns
     -------
     Result
+
+    Notes
+    -----
+    The run limits numpy's and scipy's BLAS to one thread and restores their thread counts when it
+    returns (:mod:`lqgame.threads`; ``lqgame.set_blas_threads(None)`` or
+    ``LQGAME_BLAS_THREADS=off`` opts out).
 
     Raises
     ------
@@ -222,6 +230,12 @@ def solve(
         follower_step=follower_step,
     )
     callback = validation.callback("callback", callback)
+    with blas_threads(game.n):
+        return _solve(game, options, init, check, callback)
+
+
+def _solve(game: LQGame, options: LoopOptions, init, check: bool, callback) -> Result:
+    """:func:`solve` after its options are checked: the report, the start and the loop."""
     report = None
     if check:
         report = assumption_report(game)
