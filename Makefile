@@ -67,10 +67,13 @@ check-results: $(STAMP)
 docs: $(STAMP)
 	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
 
-# Benchmarks (tests/benchmarks, collected only with --benchmark-enable): each run is saved to
-# benchmarks/history/ for --benchmark-compare (make bench BENCH_ARGS=--benchmark-compare compares
-# with the previous saved run); benchmarks/report.py writes benchmarks/perf-scaling.png and the
-# table docs/includes/perf-table.md (included by docs/performance.md) from benchmarks/latest.json.
+# Benchmarks (tests/benchmarks, collected only with --benchmark-enable; about ten minutes, not in CI):
+# every configuration on the H-infinity benchmark games (26 COMPleib systems at 1.1 and 2 gamma*;
+# their levels cached in benchmarks/gamma_star.json, rewritten by `python -m tests.benchmarks.hgames`)
+# and on the random games, init='auto' on the suite's draws, the BLAS threads. Each run is saved to
+# benchmarks/history/ (make bench BENCH_ARGS=--benchmark-compare compares with the previous one);
+# benchmarks/report.py writes benchmarks/perf-scaling.png and docs/includes/perf-table.md (included
+# by docs/performance.md: the tables and each target, met or not) from benchmarks/latest.json.
 BENCH_ARGS ?=
 bench: $(STAMP)
 	$(BIN)/python -m pytest tests/benchmarks --benchmark-enable --benchmark-storage=benchmarks/history \

@@ -244,7 +244,7 @@ def hinf_targets(games: list[dict]) -> list[str]:
         for g in hinf
         if "median_s" in g["configurations"].get("auto-K", {})
         and "median_s" in g["configurations"].get("default", {})
-        and g["auto_start"].get("path") not in ("zero",)
+        and g["configurations"]["auto-K"].get("path") != "zero"
     ]
     if autos:
         vals = np.array([a for _, a in autos])
@@ -273,28 +273,32 @@ def random_targets(games: list[dict]) -> list[str]:
 
 
 def auto_table(games: list[dict]) -> list[str]:
-    rows = [g for g in games if g["family"] == "hinf" and "auto_start" in g]
+    rows = [g for g in games if g["family"] == "hinf"]
     if not rows:
         return []
     out = [
         "",
         '`init="auto"` for the K-leader on the benchmark games: the path its start took (`zero` when the '
         "zero start is admissible), the stages, the start's distance ‖K₀ − K*‖/‖K*‖ to the equilibrium, "
-        'and the whole `solve(game, leader="K", init="auto")` over the default solve (L leads):',
+        'and the whole `solve(game, leader="K", init="auto")` over the default solve (L leads); not timed '
+        "above n = 400:",
         "",
         "| game | n | path | stages | distance | auto-K / default |",
         "|---|--:|---|--:|--:|--:|",
     ]
     for g in rows:
-        a = g["auto_start"]
         c = g["configurations"]
-        r = (
-            f"{c['auto-K']['median_s'] / c['default']['median_s']:.2f}"
-            if "median_s" in c.get("auto-K", {}) and "median_s" in c.get("default", {})
-            else "—"
-        )
-        dist = f"{a['distance']:.1e}" if "distance" in a and a["path"] != "zero" else "—"
-        out.append(f"| {label(g)} | {g['n']} | {a['path']} | {a.get('stages', 0)} | {dist} | {r} |")
+        a = c.get("auto-K")
+        if a is None:
+            out.append(f"| {label(g)} | {g['n']} | not run | — | — | — |")
+            continue
+        if "error" in a:
+            out.append(f"| {label(g)} | {g['n']} | failed: {a['error'][:80]} | — | — | — |")
+            continue
+        r = f"{a['median_s'] / c['default']['median_s']:.2f}" if "median_s" in c.get("default", {}) else "—"
+        path = a.get("path", "?")
+        dist = f"{a['distance']:.1e}" if "distance" in a and path != "zero" else "—"
+        out.append(f"| {label(g)} | {g['n']} | {path} | {a.get('stages', '—')} | {dist} | {r} |")
     return out
 
 
@@ -361,7 +365,7 @@ def auto_lines(study: dict) -> list[str]:
             "start end at the GARE solution; paths "
             + ", ".join(f"{k} {v}" for k, v in sorted(paths.items()))
             + f"; the start's distance to the equilibrium: median {np.median(dist):.2g}, "
-            f"smallest {min(dist):.2g}). Cost, `solve(init="auto")` over the '
+            f'smallest {min(dist):.2g}). Cost, `solve(init="auto")` over the '
             f"reference solve: median **{np.nanmedian(ratios):.2f}**, 90th percentile "
             f"{np.nanpercentile(ratios, 90):.1f}; {n_ok} of {len(res)} within 3×: {_met(n_ok == len(res))}."
         )

@@ -2,10 +2,11 @@
 
 Run by ``make bench`` (``pytest tests/benchmarks --benchmark-enable ...``), never by
 ``make test``: without ``--benchmark-enable`` nothing here is collected, so the test suite
-neither runs nor lists them. Timings are wall-clock minima over a few rounds with one
-BLAS thread (the Makefile and ``tests/conftest.py`` pin it); targets are checked by
-``benchmarks/report.py`` from the saved JSON, never asserted here. What is asserted is
-what makes a timing meaningful: every run converged to the GARE solution.
+neither runs nor lists them. The games' configurations are timed interleaved, round by round,
+with one BLAS thread (the Makefile and ``tests/conftest.py`` pin it; the thread study runs in a
+child process of its own); wall and process times, iteration counts and the distance of every
+answer to ``X*`` are saved, and ``benchmarks/report.py`` reads the targets off the saved JSON:
+nothing here asserts a timing.
 """
 
 from __future__ import annotations

@@ -16,6 +16,9 @@ import numpy as np
 import scipy.linalg as sla
 
 import lqgame
+from lqgame.loop import run_loop
+from lqgame.solve import loop_options
+from lqgame.starts import auto_start
 
 #: the configurations, in the report's column order: name -> (label, kind)
 CONFIGURATIONS = {
@@ -38,7 +41,6 @@ SOLVE_OPTIONS = {
     "qn-qn": dict(follower="quasi-newton", check=False),
     "qn-qn-adaptive": dict(follower="quasi-newton", follower_tol="adaptive", check=False),
     "ng-exact": dict(update="natural-gradient", check=False),
-    "auto-K": dict(leader="K", init="auto"),
 }
 
 
@@ -49,18 +51,18 @@ def stacked(game: lqgame.LQGame) -> tuple[np.ndarray, ...]:
 
 
 def _scipy(game):
-    return sla.solve_discrete_are(*stacked(game)), 0, 0
+    return sla.solve_discrete_are(*stacked(game)), 0, 0, {}
 
 
 def _slycot(game):
     import control
 
     X, _, _ = control.dare(*stacked(game), method="slycot")
-    return np.asarray(X), 0, 0
+    return np.asarray(X), 0, 0, {}
 
 
 def _gare(game):
-    return lqgame.solve_gare(game).X, 0, 0
+    return lqgame.solve_gare(game).X, 0, 0, {}
 
 
 def _solver(options):
@@ -68,13 +70,39 @@ def _solver(options):
         r = lqgame.solve(game, **options)
         if not r.converged:
             raise AssertionError(f"not converged: {r.reason}")
-        return r.X, r.iterations, int(sum(it.follower_iterations for it in r.history))
+        return r.X, r.iterations, int(sum(it.follower_iterations for it in r.history)), {}
 
     return run
 
 
+def _auto_K(game):
+    """``solve(game, leader="K", init="auto")`` step by step, as :func:`lqgame.solve` runs it, with the path.
+
+    The same calls in the same order (the report, ``auto_start`` with it, the loop from its start), so
+    that one run gives the time and the path the start took, its stages and its distance to ``K*``.
+    """
+    options = loop_options(leader="K")
+    report = lqgame.assumption_report(game)
+    report.require("K")
+    zero = np.zeros((game.m1, game.n))
+    trace = []
+    K0 = auto_start(game, "K", report=report, trace=trace)
+    r = run_loop(game, K0, options, report=report)
+    if not r.converged:
+        raise AssertionError(f"not converged: {r.reason}")
+    star = report.gare.K
+    path = "+".join(sorted({p for p, _, _ in trace})) or ("zero" if np.array_equal(K0, zero) else "none")
+    extra = {
+        "path": path,
+        "stages": len(trace),
+        "distance": float(np.linalg.norm(K0 - star) / np.linalg.norm(star)),
+    }
+    return r.X, r.iterations, int(sum(it.follower_iterations for it in r.history)), extra
+
+
 RUNNERS = {"scipy-dare": _scipy, "slycot-dare": _slycot, "lqgame-gare": _gare}
 RUNNERS.update({name: _solver(opts) for name, opts in SOLVE_OPTIONS.items()})
+RUNNERS["auto-K"] = _auto_K
 
 
 def accuracy(game: lqgame.LQGame, X: np.ndarray, X_star: np.ndarray) -> dict:
@@ -100,14 +128,14 @@ def time_interleaved(game, X_star, names, rounds: int, single_above: float = 20.
                 continue
             w0, c0 = time.perf_counter(), time.process_time()
             try:
-                X, its, fits = RUNNERS[name](game)
+                X, its, fits, extra = RUNNERS[name](game)
             except Exception as exc:  # a failure is a result of the benchmark, reported in the table
                 rec["error"] = f"{type(exc).__name__}: {exc}"[:300]
                 continue
             rec["wall"].append(time.perf_counter() - w0)
             rec["cpu"].append(time.process_time() - c0)
             if r == 0:
-                rec.update(accuracy(game, X, X_star), iterations=its, follower_iterations=fits)
+                rec.update(accuracy(game, X, X_star), iterations=its, follower_iterations=fits, **extra)
     for rec in out.values():
         if rec["wall"]:
             rec["median_s"] = float(np.median(rec["wall"]))

@@ -12,13 +12,10 @@ performance page's tables, plot and targets; nothing here asserts a timing.
 from __future__ import annotations
 
 import os
-import time
 
-import numpy as np
 import pytest
 
 import lqgame
-from lqgame.starts import admissibility, auto_start
 
 from .hgames import FACTORS, benchmark_systems, gamma_star, hinf_game
 from .methods import CONFIGURATIONS, environment, time_interleaved
@@ -31,34 +28,21 @@ def rounds_for(n: int) -> int:
     return 20 if n <= 20 else 7 if n <= 60 else 5 if n <= 130 else 2 if n <= 300 else 1
 
 
-def _available() -> list[str]:
+#: ``init="auto"`` is not timed above this size: on ``cm5`` (n = 480) its path takes 24 stages, two
+#: minutes of the ten the whole ``make bench`` may take
+AUTO_MAX_N = 400
+
+
+def _available(n: int) -> list[str]:
+    names = list(CONFIGURATIONS)
+    if n > AUTO_MAX_N:
+        names.remove("auto-K")
     try:
         import control  # noqa: F401
         import slycot  # noqa: F401
     except ImportError:
-        return [c for c in CONFIGURATIONS if c != "slycot-dare"]
-    return list(CONFIGURATIONS)
-
-
-def _auto_start_record(game: lqgame.LQGame, report) -> dict:
-    """Which path ``init="auto"`` took for the K-leader, in how many stages, how far from ``K*`` it starts."""
-    zero = np.zeros((game.m1, game.n))
-    if admissibility(game, "K", zero, report).admissible:
-        return {"path": "zero", "stages": 0, "distance": 1.0}
-    trace = []
-    t0 = time.perf_counter()
-    try:
-        K0 = auto_start(game, "K", report, trace=trace)
-    except lqgame.AssumptionError as exc:
-        return {"path": "failed", "stages": len(trace), "reason": str(exc)[:300]}
-    star = report.gare.K
-    return {
-        "path": "+".join(sorted({p for p, _, _ in trace})) or "none",
-        "stages": len(trace),
-        "stage_iterations": int(sum(i for _, _, i in trace)),
-        "distance": float(np.linalg.norm(K0 - star) / np.linalg.norm(star)),
-        "seconds": time.perf_counter() - t0,
-    }
+        names.remove("slycot-dare")
+    return names
 
 
 @pytest.mark.parametrize("name, factor", GAMES, ids=[f"{n}-{f:g}" for n, f in GAMES])
@@ -71,7 +55,7 @@ def test_hinf_game(benchmark, name, factor):
     load0 = os.getloadavg()[0]
 
     def run():
-        results.update(time_interleaved(game, report.gare.X, _available(), rounds_for(game.n)))
+        results.update(time_interleaved(game, report.gare.X, _available(game.n), rounds_for(game.n)))
 
     benchmark.group = "hinf games"
     benchmark.pedantic(run, rounds=1, iterations=1)
@@ -89,7 +73,6 @@ def test_hinf_game(benchmark, name, factor):
         reference_residual=report.gare.residual,
         rounds=rounds_for(game.n),
         configurations=results,
-        auto_start=_auto_start_record(game, report),
         loadavg_before=load0,
         loadavg_after=os.getloadavg()[0],
         **environment(),
