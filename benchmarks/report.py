@@ -385,12 +385,13 @@ def threads_lines(study: dict) -> tuple[list[str], list[str]]:
         f"{study.get('policy', '?')}) at most 1.2× the best of 1 and 2 threads: within in {n_ok} of "
         f"{len(res)} cases, worst {w:.2f} ({worst[0]}): {_met(n_ok == len(res))}."
     ]
-    libs = ", ".join(f"{b['internal_api']} with {b['num_threads']} threads" for b in study.get("blas", []))
     table = [
         "",
-        f"BLAS threads (`random_game(0, n, 3, 2)`; BLAS libraries: {libs}; {study.get('cores')} cores, "
-        f"load {study.get('loadavg', 0):.2f} at the start; `competing`: beside one more process that keeps a "
-        "core busy). Median times, each over the best setting's in brackets:",
+        f"BLAS threads (`random_game(0, n, 3, 2)`; each setting in a fresh process, the settings in turn, "
+        f"{study.get('passes', '?')} passes; `threads=k`: `OPENBLAS_NUM_THREADS=k` with lqgame's policy off; "
+        "`default`: no thread variable, lqgame's policy on; `competing`: beside one more process that keeps "
+        f"a core busy; {study.get('cores')} cores, load {study.get('loadavg', 0):.2f} at the start). "
+        "Median times, each over the best setting's in brackets:",
         "",
         "| scenario | n | call | 1 thread | 2 threads | default |",
         "|---|--:|---|--:|--:|--:|",

@@ -1,15 +1,17 @@
-"""BLAS threads: lqgame's solvers with 1 and 2 threads, alone and beside a competing process.
+"""BLAS threads: lqgame's solvers with 1 and 2 threads and by default, alone and beside a busy process.
 
-Run as its own process, with the BLAS libraries' default thread count (no ``OPENBLAS_NUM_THREADS``)::
+Each setting runs in a fresh process, as a user's program would (threads left spinning by one setting
+would otherwise slow the next): ``threads=1`` and ``threads=2`` set ``OPENBLAS_NUM_THREADS`` and switch
+lqgame's own policy off (``LQGAME_BLAS_THREADS=off``); ``default`` sets neither, so the BLAS libraries
+start with their own thread count and lqgame's policy (:mod:`lqgame.threads`) applies. A child times
+``solve(game, check=False)`` and ``solve_gare(game)`` on ``random_game(0, n, 3, 2)`` for each size and
+prints the medians as JSON::
 
-    python -m tests.benchmarks.threads_study [sizes...]
+    python -m tests.benchmarks.threads_study --child [sizes...]
 
-and prints one JSON object. For each size ``n`` of ``random_game(0, n, 3, 2)``, each scenario (``alone``:
-the machine as it is; ``competing``: beside one more process that keeps a core busy) and each setting
-(``threads=1``, ``threads=2``: threadpoolctl's limit on every BLAS library loaded, numpy's and scipy's;
-``default``: whatever lqgame's own policy does, :mod:`lqgame.threads`), it times ``solve(game,
-check=False)`` and ``solve_gare(game)``, the settings interleaved round by round, and records medians.
-``tests/benchmarks/test_threads.py`` runs it for ``make bench``.
+:func:`study` runs the children for both scenarios (``alone``: the machine as it is; ``competing``:
+beside one more process that keeps a core busy), the settings in turn, twice, and keeps each setting's
+median over the two passes. ``tests/benchmarks/test_threads.py`` runs it for ``make bench``.
 """
 
 from __future__ import annotations
@@ -19,11 +21,63 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
+ROOT = Path(__file__).resolve().parents[2]
 SIZES = (10, 50, 200, 400)
 ROUNDS = {10: 15, 50: 9, 200: 5, 400: 3}
+SETTINGS = {
+    "threads=1": {"OPENBLAS_NUM_THREADS": "1", "LQGAME_BLAS_THREADS": "off"},
+    "threads=2": {"OPENBLAS_NUM_THREADS": "2", "LQGAME_BLAS_THREADS": "off"},
+    "default": {},
+}
+PASSES = 2
+
+
+def child(sizes=SIZES) -> dict:
+    """In this process: the median time of each call at each size."""
+    import lqgame
+    import lqgame.threads
+    from lqgame.generate import random_game
+
+    out = {}
+    for n in sizes:
+        game = random_game(0, n, 3, 2, assumption="nash")
+        for what, fn in (
+            ("solve", lambda g=game: lqgame.solve(g, check=False)),
+            ("solve_gare", lambda g=game: lqgame.solve_gare(g)),
+        ):
+            fn()  # warm-up
+            ts = []
+            for _ in range(ROUNDS.get(n, 3)):
+                t0 = time.perf_counter()
+                fn()
+                ts.append(time.perf_counter() - t0)
+            out[f"{n}/{what}"] = float(np.median(ts))
+    return {"times": out, "policy": lqgame.threads.describe()}
+
+
+def _run_child(setting: str, sizes) -> dict:
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "LQGAME_BLAS_THREADS")
+    }
+    env.update(SETTINGS[setting])
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    args = [
+        sys.executable,
+        "-W",
+        "ignore",
+        "-m",
+        "tests.benchmarks.threads_study",
+        "--child",
+        *map(str, sizes),
+    ]
+    proc = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=env, timeout=600, check=True)
+    return json.loads(proc.stdout)
 
 
 def _busy() -> subprocess.Popen:
@@ -31,90 +85,34 @@ def _busy() -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", "while True:\n    pass"])
 
 
-def _time(fn, rounds: int, settings: dict) -> dict:
-    """Median time of ``fn`` under each setting; the settings' order rotates from round to round (a
-    setting that follows two threads would otherwise pay for their spinning)."""
-    out = {name: [] for name in settings}
-    names = list(settings)
-    for r in range(rounds):
-        for name in names[r % len(names) :] + names[: r % len(names)]:
-            enter = settings[name]
-            with enter():
-                t0 = time.perf_counter()
-                fn()
-                out[name].append(time.perf_counter() - t0)
-    return {name: float(np.median(ts)) for name, ts in out.items()}
-
-
 def study(sizes=SIZES) -> dict:
-    from threadpoolctl import ThreadpoolController
-
-    import lqgame
-    import lqgame.threads
-    from lqgame.generate import random_game
-
-    controller = ThreadpoolController()
-    info = [{k: lib[k] for k in ("internal_api", "num_threads", "filepath")} for lib in controller.info()]
-
-    settings = {
-        "threads=1": lambda: _fixed(controller, 1),
-        "threads=2": lambda: _fixed(controller, 2),
-        "default": lambda: _nothing(),
-    }
-    results = {}
+    """Both scenarios, every setting in its own process, :data:`PASSES` passes; medians over the passes."""
+    results, policy = {}, ""
+    load = os.getloadavg()[0]
     for scenario in ("alone", "competing"):
         busy = _busy() if scenario == "competing" else None
         try:
-            time.sleep(0.2 if busy else 0.0)
-            for n in sizes:
-                game = random_game(0, n, 3, 2, assumption="nash")
-                for what, fn in (
-                    ("solve", lambda g=game: lqgame.solve(g, check=False)),
-                    ("solve_gare", lambda g=game: lqgame.solve_gare(g)),
-                ):
-                    fn()  # warm-up
-                    results[f"{scenario}/{n}/{what}"] = _time(fn, ROUNDS.get(n, 3), settings)
+            runs = {name: [] for name in SETTINGS}
+            for _ in range(PASSES):
+                for name in SETTINGS:
+                    out = _run_child(name, sizes)
+                    runs[name].append(out["times"])
+                    policy = out["policy"] if name == "default" else policy
         finally:
             if busy is not None:
                 busy.kill()
                 busy.wait()
-    return {
-        "blas": info,
-        "policy": lqgame.threads.describe(),
-        "cores": os.cpu_count(),
-        "loadavg": os.getloadavg()[0],
-        "results": results,
-    }
-
-
-class _fixed:
-    """``k`` BLAS threads, lqgame's own policy off (restored on exit)."""
-
-    def __init__(self, controller, k: int):
-        self.limit = controller.limit(limits=k, user_api="blas")
-
-    def __enter__(self):
-        import lqgame.threads
-
-        lqgame.threads.set_blas_threads(None)
-        return self
-
-    def __exit__(self, *exc):
-        import lqgame.threads
-
-        lqgame.threads.set_blas_threads("auto")
-        self.limit.restore_original_limits()
-        return False
-
-
-class _nothing:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
+        for key in runs["default"][0]:
+            n, what = key.split("/")
+            results[f"{scenario}/{n}/{what}"] = {
+                name: float(np.median([r[key] for r in runs[name]])) for name in SETTINGS
+            }
+    return {"policy": policy, "cores": os.cpu_count(), "loadavg": load, "passes": PASSES, "results": results}
 
 
 if __name__ == "__main__":
-    sizes = tuple(int(a) for a in sys.argv[1:]) or SIZES
-    print(json.dumps(study(sizes)))
+    if sys.argv[1:2] == ["--child"]:
+        sizes = tuple(int(a) for a in sys.argv[2:]) or SIZES
+        print(json.dumps(child(sizes)))
+    else:
+        print(json.dumps(study(tuple(int(a) for a in sys.argv[1:]) or SIZES)))
