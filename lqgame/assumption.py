@@ -25,8 +25,9 @@ import numpy as np
 
 from .errors import AssumptionError
 from .game import LQGame
-from .linalg import EPS, is_stabilizable, max_eig, min_eig, symmetrize
+from .linalg import EPS, is_stabilizable, max_eig, min_eig, symmetric_norm2, symmetrize
 from .riccati import GARESolution, solve_gare
+from .threads import blas_threads
 
 __all__ = [
     "AssumptionReport",
@@ -51,7 +52,7 @@ def side_gap(X0: np.ndarray, X_star: np.ndarray) -> float:
 def side_tolerance(
     X_star: np.ndarray, Y_star: np.ndarray | None = None, Sigma: np.ndarray | None = None
 ) -> float:
-    """The tolerance of the start condition: ``max(START_RTOL, 100 eps ||Y*|| / lmin(Sigma)) max(||X*||_2, 1)``.
+    """The start condition's tolerance, ``max(START_RTOL, 100 eps ||Y*||/lmin(Sigma)) max(||X*||_2, 1)``.
 
     ``X*`` and the start's ``X_0`` carry rounding errors of about ``eps`` times the conditioning
     of the closed loop's Stein operator, ``||Y||`` for ``Y = A_cl Y A_cl' + I`` (at most
@@ -72,7 +73,9 @@ class AssumptionReport:
     Attributes
     ----------
     stabilizable : bool
-        ``(A, [B1 B2])`` is stabilizable (necessary for any stabilizing pair).
+        ``(A, [B1 B2])`` is stabilizable (necessary for any stabilizing pair): True when the GARE
+        has a stabilizing solution (its closed loop is a stabilizing pair), otherwise decided by
+        the PBH test (:func:`lqgame.linalg.is_stabilizable`).
     has_stabilizing_solution : bool
         The GARE has a stabilizing solution.
     gare : GARESolution or None
@@ -180,7 +183,7 @@ def _curvature(base: np.ndarray, E: np.ndarray, T: np.ndarray, scale: float) -> 
         return None, -np.inf
     if not np.all(np.isfinite(S)):
         return None, -np.inf
-    return _rel_min_eig(symmetrize(base + S), scale + np.linalg.norm(S, 2))
+    return _rel_min_eig(symmetrize(base + S), scale + symmetric_norm2(S))
 
 
 def _classify(
@@ -220,13 +223,21 @@ def assumption_report(game: LQGame) -> AssumptionReport:
     >>> rep.point, rep.leaders
     ('nash', ('L', 'K'))
     """
+    with blas_threads(game.n):
+        return _report(game)
+
+
+def _report(game: LQGame) -> AssumptionReport:
+    """:func:`assumption_report` under the BLAS thread limit."""
     user, game = game, game.folded()
-    stabilizable = is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
     try:
         gare = solve_gare(user)
     except AssumptionError as exc:
+        stabilizable = is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
         why = str(exc) if stabilizable else "(A, [B1 B2]) is not stabilizable; " + str(exc)
         return _failed(stabilizable, None, why)
+    # the GARE's closed loop A - B1K* - B2L* is Schur (certified by its solve): a stabilizing pair exists
+    stabilizable = True
     X = gare.X
     with np.errstate(over="ignore", invalid="ignore"):
         products = (game.B1.T @ X @ game.B1, game.B2.T @ X @ game.B2, game.B1.T @ X @ game.B2)
@@ -239,8 +250,8 @@ def assumption_report(game: LQGame) -> AssumptionReport:
     B1XB1, B2XB2, T = products
     E1 = symmetrize(game.R1 + B1XB1)
     E2 = symmetrize(game.R2 - B2XB2)
-    s1 = np.linalg.norm(game.R1, 2) + np.linalg.norm(B1XB1, 2)
-    s2 = np.linalg.norm(game.R2, 2) + np.linalg.norm(B2XB2, 2)
+    s1 = symmetric_norm2(game.R1) + symmetric_norm2(B1XB1)
+    s2 = symmetric_norm2(game.R2) + symmetric_norm2(B2XB2)
     E1_min, e1 = _rel_min_eig(E1, s1)
     E2_min, e2 = _rel_min_eig(E2, s2)
     O_min, o = _curvature(E2, E1, T, s2) if abs(e1) > MARGIN_RTOL else (None, -np.inf)

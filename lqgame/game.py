@@ -330,7 +330,7 @@ class LQGame:
         return P + F1 if player == "K" else P - F2
 
     def user_policy(self, player: str, P: np.ndarray) -> np.ndarray:
-        """A folded game's policy of ``player`` in this game's coordinates (the inverse of :meth:`folded_policy`)."""
+        """A folded game's policy of ``player`` in this game's coordinates (undoes :meth:`folded_policy`)."""
         _, F1, F2 = self._folding
         if F1 is None:
             return P

@@ -22,6 +22,7 @@ from .loop import DEFAULT_MAX_ITER, LoopOptions, run_loop
 from .policy import as_policy
 from .results import Iterate, Result
 from .starts import auto_start
+from .threads import blas_threads
 
 __all__ = ["solve", "Result", "Iterate", "LEADERS", "DEFAULT_MAX_ITER", "START_RTOL", "loop_options"]
 
@@ -125,8 +126,13 @@ def solve(
         K-leader mirror, Algorithm 1 / 3, the plain gradient baseline, or Zhang
         et al.'s projected nested gradient (L leads only).
     follower : {"exact", "gradient", "natural-gradient", "quasi-newton"}
-        How the follower computes its best response (:mod:`lqgame.followers`);
-        iterative followers are warm-started from the previous best response.
+        How the follower computes its best response (:mod:`lqgame.followers`). Every
+        follower is warm-started from its quasi-Newton gain at the new leader policy computed
+        with the previous value matrix, ``(R1 + B1'X_jB1)^{-1} B1'X_j (A - B2 L_{j+1})`` (one
+        policy iteration ahead of the previous best response and free), or from the previous
+        best response when that is not stabilizing; the exact follower starts Hewer's iteration
+        there and solves its Riccati equation directly only when neither is stabilizing or the
+        iteration does not settle (:func:`lqgame.solve_follower_riccati`).
     step : float, optional
         The paper's ``eta``, fixed for every iteration. Default: ``1/(2 lambda_max(O_j))``
         for natural gradient, ``1/2`` for quasi-Newton, and a backtracking line
@@ -158,7 +164,8 @@ def solve(
         ``zeta`` of Zhang et al.'s set ``Omega = {L : Q - L'R2L >= zeta I}``
         (projected-gradient only); default ``1e-3 lambda_min(Q)``.
     callback : callable, optional
-        Called with every :class:`Iterate` as it is computed (how loggers observe a run).
+        Called with every :class:`Iterate` as it is computed (how loggers observe a run). It runs
+        under the run's BLAS thread limit (:mod:`lqgame.threads`).
     follower_tol : float, "adaptive" or None
         Relative tolerance of an iterative follower (default ``t = max(tol/100, 1e-13)``).
         ``"adaptive"`` (natural-gradient and quasi-Newton updates with an iterative
@@ -167,11 +174,8 @@ def solve(
         the leader's relative residual at ``j``; for the quasi-Newton update the follower
         at ``j`` is first continued to ``min(1e-3, max(t, r_j^2))``, which keeps the step's
         quadratic convergence (an error ``e`` in the follower's gain perturbs ``V_j`` by
-        ``O(e)``). Each follower is warm-started from its
-        quasi-Newton gain at the new leader policy computed with the previous value
-        matrix, ``(R1 + B1'X_jB1)^{-1} B1'X_j (A - B2 L_{j+1})`` (one policy iteration
-        ahead of the previous best response and free; the previous best response when
-        that is not stabilizing). Before the run stops, and before a start check would
+        ``O(e)``). The followers are warm-started as without the option (see
+        ``follower``). Before the run stops, and before a start check would
         fail, the follower is solved on to ``t``: a converged result is a best response
         to tolerance ``t`` meeting ``tol``, as without the option, and ``history[-1]``
         reports it; the earlier iterates in ``history`` are approximate best responses.
@@ -184,6 +188,12 @@ def solve(
     Returns
     -------
     Result
+
+    Notes
+    -----
+    The run limits numpy's and scipy's BLAS to one thread and restores their thread counts when it
+    returns (:mod:`lqgame.threads`; ``lqgame.set_blas_threads(None)`` or
+    ``LQGAME_BLAS_THREADS=off`` opts out).
 
     Raises
     ------
@@ -221,6 +231,12 @@ def solve(
         follower_step=follower_step,
     )
     callback = validation.callback("callback", callback)
+    with blas_threads(game.n):
+        return _solve(game, options, init, check, callback)
+
+
+def _solve(game: LQGame, options: LoopOptions, init, check: bool, callback) -> Result:
+    """:func:`solve` after its options are checked: the report, the start and the loop."""
     report = None
     if check:
         report = assumption_report(game)
