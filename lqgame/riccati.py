@@ -262,11 +262,11 @@ def solve_follower_riccati(
     ``scipy.linalg.solve_discrete_are``; the direct solution is then refined by the same Hewer
     iteration from its gain. Either way the iteration runs until the gain stops changing (relative
     ``1e-9``, which Newton turns into rounding level, or steps that stop shrinking below the rounding
-    floor ``100 eps ||Y||`` of an ill-conditioned closed loop, :func:`_hewer_floor`; at most 60 steps). Hewer's iteration converges to
-    the maximal solution from any stabilizing gain, so it also repairs an inaccurate direct solve; the
-    result is accepted only if the refinement settled, the returned gain is stabilizing and the relative
-    residual is below ``1e-8``. ``X`` is exactly the value of the returned stabilizing pair up to that
-    last step.
+    floor ``100 eps ||Y||`` of an ill-conditioned closed loop, :func:`_hewer_floor`; at most 60 steps).
+    Hewer's iteration converges to the maximal solution from any stabilizing gain, so it also repairs
+    an inaccurate direct solve; the result is accepted only if the refinement settled, the returned
+    gain is stabilizing and the relative residual is below ``1e-8``. ``X`` is exactly the value of the
+    returned stabilizing pair up to that last step.
 
     Parameters
     ----------

@@ -142,6 +142,26 @@ def test_follower_riccati_falls_back_when_doubling_is_rejected(case1, monkeypatc
     assert rel(fallback.X, direct.X) < 1e-12
 
 
+def test_hewer_refinement_stops_at_the_rounding_floor_of_an_ill_conditioned_closed_loop():
+    """The metamorphic suite's SCIPY_ILL_CONDITIONED game with B2 = 0: ||Y|| = 2.4e9, where Newton's steps
+    wander around 1e-8 and a fixed 1e-9 is met only by chance; at the floor the answer is still checked."""
+    g = random_game(
+        6384, 7, 1, 1, "a1-only", psd_q=False, near_boundary=True, indefinite_x=True, sigma="random"
+    )
+    lqr = lqgame.LQGame(
+        g.A, g.B1, np.zeros_like(g.B2), g.Q, g.R1, g.R2, g.Sigma, S1=g.S1, discount=g.discount
+    )
+    L = np.zeros((g.m2, g.n))
+    sol = lqgame.solve_follower_riccati(lqr, L)
+    f = lqr.folded()
+    Y = la.solve_state_lyapunov(f.A - f.B1 @ lqr.folded_policy("K", sol.K), np.eye(g.n))
+    assert np.linalg.norm(Y, 2) > 1e9 and sol.spectral_radius < 1
+    X = sla.solve_discrete_are(f.A, f.B1, f.Q, f.R1)
+    assert rel(sol.X, X) < 1e2 * la.EPS * np.linalg.norm(Y, 2)
+    # the floor's test itself: a small step that did not halve the last one, below 100 eps ||Y||
+    assert ric._stalled(8.6e-8, 9.1e-8) and not ric._stalled(1e-9, 1e-4) and not ric._stalled(1e-5, 2e-5)
+
+
 def test_modal_stabilizing_gain_moves_only_the_unstable_modes():
     rng = np.random.default_rng(11)
     n = 10
