@@ -233,9 +233,7 @@ def hinf_targets(games: list[dict]) -> list[str]:
         if "min_s" in g["configurations"].get("default", {})
     ]
     if adds:
-        vals = np.array([a for _, a in adds])
-        worst = max(adds, key=lambda x: x[1])
-        n_ok = int(np.sum(vals <= SMALL_MS))
+        vals, worst, n_ok = _spread(adds, SMALL_MS)
         out.append(
             f"- Benchmark games with n ≤ 20, the default `solve` adds at most 2 ms to scipy's time (minima "
             f"of {small[0]['rounds']} runs): it adds {fmt_time(float(np.median(vals)))} in the median, at "
@@ -250,15 +248,19 @@ def hinf_targets(games: list[dict]) -> list[str]:
         and g["configurations"]["auto-K"].get("path") != "zero"
     ]
     if autos:
-        vals = np.array([a for _, a in autos])
-        worst = max(autos, key=lambda x: x[1])
-        n_ok = int(np.sum(vals <= AUTO_TARGET))
+        vals, worst, n_ok = _spread(autos, AUTO_TARGET)
         out.append(
             f'- `init="auto"` for the K-leader on the benchmark games whose zero start fails, at most 3× the '
             f"default solve (L leads from zero): median ratio **{np.median(vals):.2f}** over {len(autos)} "
             f"games, {n_ok} within (worst {label(worst[0])}, {worst[1]:.2f}): {_met(n_ok == len(autos))}."
         )
     return out
+
+
+def _spread(pairs: list[tuple[dict, float]], limit: float) -> tuple[np.ndarray, tuple, int]:
+    """The values of ``(game, value)`` pairs, the pair with the largest, and how many are within ``limit``."""
+    vals = np.array([v for _, v in pairs])
+    return vals, max(pairs, key=lambda x: x[1]), int(np.sum(vals <= limit))
 
 
 def random_targets(games: list[dict]) -> list[str]:
