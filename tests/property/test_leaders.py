@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
 
 from lqgame import AssumptionError, LQGame, O_matrix, assumption_report, solve, solve_gare
-from lqgame.linalg import EPS, is_stabilizable
+from lqgame.linalg import EPS, is_stabilizable, solve_state_lyapunov
 from lqgame.strategies import admissible_starts, games
 
 from .conftest import budget, dims
@@ -39,6 +39,22 @@ def _tol(game, star) -> float:
     lambda_min(Sigma), and ||Y|| >= 1/(1 - rho^2) grows as the closed loop nears the unit circle)."""
     lyap = 1e3 * EPS * np.linalg.norm(star.Y, 2) / np.linalg.eigvalsh(game.Sigma)[0]
     return max(1e-8, lyap) * max(np.linalg.norm(star.X, 2), 1.0)
+
+
+def _gare_accuracy(game, star) -> float:
+    """The relative accuracy of ``X*`` that rounding allows: ``eps ||Z|| s / max(||X*||, 1)``.
+
+    ``Z = A_cl' Z A_cl + I`` bounds the inverse of the GARE's derivative ``D -> A_cl' D A_cl - D`` at
+    ``X*``, and ``s = ||Q|| + ||A'X*A|| + ||X*||`` is the scale of the terms whose rounding the residual
+    carries. Found by the thorough profile (seed 2532713296): on a 2-state game with ``||A|| = 50`` and
+    ``||Z|| = 4.7e5``, the leader's ``X`` and ``X*`` both have GARE residuals of 1e-13 (2e-17 of s, computed
+    to 50 digits) and differ by 2.4e-8 of ``||X*||``; this bound is 1e-7 there.
+    """
+    f = game.folded()
+    A_cl = f.A - f.B1 @ f.folded_policy("K", star.K) - f.B2 @ f.folded_policy("L", star.L)
+    Z = solve_state_lyapunov(A_cl.T, np.eye(game.n))
+    s = np.linalg.norm(f.Q) + np.linalg.norm(f.A.T @ star.X @ f.A) + np.linalg.norm(star.X)
+    return EPS * float(np.linalg.norm(Z, 2)) * s / max(float(np.linalg.norm(star.X)), 1.0)
 
 
 def _min_eig(M: np.ndarray) -> float:
@@ -97,7 +113,8 @@ def _check_run(game, leader, result):
             assert _min_eig(sign * (it.X - prev.X)) >= -tol
     if not converged:
         return
-    assert np.linalg.norm(result.X - star.X) <= 1e-7 * max(np.linalg.norm(star.X), 1.0)
+    accuracy = _gare_accuracy(game, star)  # the fixed bounds below, or what the GARE's conditioning allows
+    assert np.linalg.norm(result.X - star.X) <= max(1e-7, 10 * accuracy) * max(np.linalg.norm(star.X), 1.0)
     # the policy error the stopping rule allows: near P* the leader's natural gradient is -O*(P - P*) to
     # first order (ERRATA 16), so ||P - P*|| <~ ||V|| / lambda_min(O*) = residual * scale / lambda_min(O*)
     last = result.history[-1]
@@ -105,13 +122,42 @@ def _check_run(game, leader, result):
     O_min = np.linalg.eigvalsh(O_matrix(game, star.X, leader))[0]
     allowed = 10.0 * last.natural_gradient_norm / (2.0 * O_min) + 1e-9 * max(np.linalg.norm(P_star), 1.0)
     assert np.linalg.norm(P - P_star) <= allowed, (np.linalg.norm(P - P_star), allowed)
-    assert abs(result.value - star.value) <= 1e-8 * max(abs(star.value), np.linalg.norm(star.X), 1.0)
+    assert abs(result.value - star.value) <= max(1e-8, accuracy) * max(
+        abs(star.value), np.linalg.norm(star.X), 1.0
+    )
 
 
 @budget(100)
 @given(game=games("a1", max_n=dims(5)), update=st.sampled_from(UPDATES), data=st.data())
 def test_L_leader_is_monotone_stabilizing_and_reaches_the_gare_point(game, update, data):
     result = _run(game, "L", update, data)
+    _check_run(game, "L", result)
+
+
+def test_an_ill_conditioned_gare_limits_the_accuracy_of_the_limit():
+    """Regression (thorough profile, seed 2532713296; the draw's printed values): the natural-gradient
+    L-leader converges to an X that is as much a GARE solution as X* (both residuals at rounding) but
+    2.4e-8 of ||X*|| away from it, beyond a fixed 1e-8 and within :func:`_gare_accuracy`."""
+    game = LQGame(
+        A=np.array([[-39.56382197, -20.13260391], [24.43868926, 12.38198131]]),
+        B1=np.array([[-0.04635161, 0.91629163, -0.49120321], [-0.37368508, -0.20444149, -0.40142863]]),
+        B2=np.array([[-1.28147714, 0.15918176], [-0.10261912, 0.43592364]]),
+        Q=np.array([[-90.18039925, -43.95265061], [-43.95265061, -20.62086761]]),
+        R1=np.array(
+            [
+                [1.60556436, -0.03770011, 0.02028299],
+                [-0.03770011, 1.88575877, -0.18540786],
+                [0.02028299, -0.18540786, 1.48246647],
+            ]
+        ),
+        R2=np.array([[1.14803157, 0.32809301], [0.32809301, 1.360937]]),
+        Sigma=np.eye(2),
+    )
+    L0 = np.array([[23.64105085, 12.03858174], [-16.26875935, -8.26941876]])
+    result = solve(game, leader="L", update="natural-gradient", init=L0, max_iter=MAX_ITER)
+    star = result.report.gare
+    assert result.converged and abs(result.value - star.value) > 1e-8 * np.linalg.norm(star.X)
+    assert 1e-8 < _gare_accuracy(game, star) < 1e-6
     _check_run(game, "L", result)
 
 
