@@ -262,7 +262,7 @@ def solve_follower_riccati(
     ``scipy.linalg.solve_discrete_are``; the direct solution is then refined by the same Hewer
     iteration from its gain. Either way the iteration runs until the gain stops changing (relative
     ``1e-9``, which Newton turns into rounding level, or steps that stop shrinking below the rounding
-    floor ``100 eps ||Y||`` of an ill-conditioned closed loop, :func:`_hewer_floor`; at most 60 steps).
+    floor ``100 eps ||Y||`` of an ill-conditioned closed loop, :func:`_rounding_floor`; at most 60 steps).
     Hewer's iteration converges to the maximal solution from any stabilizing gain, so it also repairs
     an inaccurate direct solve; the result is accepted only if the refinement settled, the returned
     gain is stabilizing and the relative residual is below ``1e-8``. ``X`` is exactly the value of the
@@ -398,16 +398,16 @@ def _stalled(step: float, previous: float | None) -> bool:
     return previous is not None and step <= NEWTON_QUADRATIC and 2.0 * step > previous
 
 
-def _hewer_floor(problem: _FollowerProblem, K: np.ndarray) -> float:
+def _rounding_floor(A_cl: np.ndarray) -> float:
     """The smallest relative gain step rounding allows: ``100 eps ||Y||``, ``Y = A_cl Y A_cl' + I``.
 
     ``||Y||`` is the conditioning of the closed loop's Stein operator, by which each Lyapunov solve
-    magnifies rounding.
+    of a Newton (Hewer) step magnifies rounding.
     """
     # Without it a fixed REFINE_RTOL is met only by chance on ill-conditioned games (the metamorphic
     # suite's SCIPY_ILL_CONDITIONED example: the steps wander around 1e-8 for all 60 steps).
     try:
-        Y = solve_state_lyapunov(problem.A_L - problem.game.B1 @ K, np.eye(problem.game.n))
+        Y = solve_state_lyapunov(A_cl, np.eye(A_cl.shape[0]))
         return 100.0 * EPS * float(np.linalg.norm(Y, 2)) if np.all(np.isfinite(Y)) else 0.0
     except (np.linalg.LinAlgError, ValueError):
         return 0.0
@@ -430,7 +430,7 @@ def _refine_follower(
         if _settled(step, previous):
             break
         if _stalled(step, previous):
-            floor = _hewer_floor(problem, K) if floor is None else floor
+            floor = _rounding_floor(problem.A_L - game.B1 @ K) if floor is None else floor
             if step <= floor:
                 break  # Newton's steps no longer shrink and are at the size rounding allows
         previous = step
@@ -626,7 +626,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
         if not np.all(np.isfinite(X0)):
             raise np.linalg.LinAlgError("non-finite solution")
         KL = gains(symmetrize(X0))
-        settled, previous = False, None
+        settled, previous, floor = False, None, None
         for _ in range(REFINE_MAX_STEPS):
             K, L = KL[:m1], KL[m1:]
             # the value equation's solve decides stability too (X is None unless the closed loop is Schur)
@@ -641,6 +641,11 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
             if _settled(step, previous):
                 settled = True
                 break
+            if _stalled(step, previous):
+                floor = _rounding_floor(game.A - B @ KL) if floor is None else floor
+                if step <= floor:  # the steps stopped shrinking at the size rounding allows
+                    settled = True
+                    break
             previous = step
         if not settled:
             raise _RefinementFailed(f"Newton's refinement did not settle in {REFINE_MAX_STEPS} steps")

@@ -14,9 +14,10 @@ working game; a K-leader runs on the mirrored simulator, ERRATA 13):
 - **leader** at the follower's answer: ``L <- L + 2 eta V_hat`` with
   ``eta = 1/(2 lmax(O_hat))`` (Algorithm 1, ``update="natural-gradient"``) or
   ``L <- L + O_hat^{-1} V_hat`` (Algorithm 2, ``update="quasi-newton"``), until the estimated
-  distance of the pair to the equilibrium, relative to the equilibrium, is at most ``tol``:
-  ``||(dK, dL)|| <= tol ||(K + dK, L + dL)||`` with ``G_hat [dK; dL] = -[U_hat; V_hat]``, the
-  Newton step of the saddle point (``G`` the estimated action Hessian). Near ``L*`` the
+  distance of the pair to the equilibrium, relative to the equilibrium, is at most ``tol``, and
+  so is the leader's own: ``||(dK, dL)|| <= tol ||(K + dK, L + dL)||`` and ``||dL|| <= tol
+  ||L + dL||`` (an ``L`` below 1e-3 of the pair is measured against that) with ``G_hat [dK; dL] =
+  -[U_hat; V_hat]``, the Newton step of the saddle point (``G`` the estimated action Hessian). Near ``L*`` the
   natural gradient is ``-2 O*(L - L*)`` to first order (ERRATA 16), so the relative natural
   gradient alone would stop up to ``cond(O*)`` times farther than ``tol``; the curvature
   takes that out, and an ill-conditioned ``O*`` costs iterations (and samples) instead of
@@ -320,6 +321,11 @@ FOLLOWER_STEPS: dict[str, ModelFreeStep] = {
 }
 
 
+#: the leader's distance to the equilibrium is relative to its own gain, or to this fraction of the pair's
+#: where its gain is smaller (:func:`_equilibrium_distance`)
+PLAYER_SCALE_FLOOR = 1e-3
+
+
 def _relative(M: np.ndarray, scale: float) -> float:
     nrm = float(np.linalg.norm(M))
     return nrm / scale if scale > 0 else (0.0 if nrm == 0 else np.inf)
@@ -352,15 +358,18 @@ def _follower_distance(est: Estimate, M: np.ndarray, L: np.ndarray) -> float:
 def _equilibrium_distance(leader: Estimate, follower: Estimate, K: np.ndarray, L: np.ndarray) -> float:
     """The estimated distance of the pair ``(K, L)`` to the equilibrium, relative to the equilibrium.
 
-        ||(dK, dL)||_F / ||(K + dK, L + dL)||_F,   G [dK; dL] = -[U; V],  i.e.
+        max(||(dK, dL)||_F / ||(K + dK, L + dL)||_F, ||dL||_F / s(L + dL)),   G [dK; dL] = -[U; V],  i.e.
         dL = O^{-1} (V - G21 G11^{-1} U),   dK = -G11^{-1} (U + G12 dL)
 
     with the estimates ``G`` (so ``G11 = E`` and ``O = G21 G11^{-1} G12 - G22``) and ``V`` of
     ``leader`` and ``U`` of ``follower`` (its estimate at the pair). Near the saddle point
     ``U`` and ``V`` are linear in the pair with the action Hessian ``G`` (``X`` moves only to
     second order where ``U`` and ``V`` are small), so ``(K + dK, L + dL)`` is ``(K*, L*)`` to
-    first order: the numerator is ``||(K, L) - (K*, L*)||_F`` whatever ``cond(O*)`` and
-    ``cond(E*)``, and the denominator the estimated ``||(K*, L*)||_F``. With the follower at its
+    first order: ``dK`` and ``dL`` are ``K* - K`` and ``L* - L`` whatever ``cond(O*)`` and
+    ``cond(E*)``; the pair is measured against the estimated ``||(K*, L*)||_F``, the leader's
+    policy also against its own gain, ``s(L) = max(||L||_F, f ||(K, L)||_F)`` with ``f``
+    :data:`PLAYER_SCALE_FLOOR` (a nearly zero ``L*``, as with ``B2 = 0``, is measured against a
+    fraction of the pair's). With the follower at its
     best response (``U = 0``), ``dL = O^{-1} V`` is Algorithm 2's step (``V = -O (L - L*)`` to
     first order, ERRATA 16); the term ``G21 G11^{-1} U`` takes out what the follower's own
     error adds to ``V``, which ``O^{-1}`` would otherwise amplify by up to ``1/lambda_min(O)``.
@@ -375,7 +384,11 @@ def _equilibrium_distance(leader: Estimate, follower: Estimate, K: np.ndarray, L
         return np.inf
     dK = -own - moved
     step = np.concatenate([dK.ravel(), dL.ravel()])
-    return _relative(step, float(np.hypot(np.linalg.norm(K + dK), np.linalg.norm(L + dL))))
+    pair = float(np.hypot(np.linalg.norm(K + dK), np.linalg.norm(L + dL)))
+    # and the leader's own: against the pair alone, a large follower gain hides the leader's error (a K*
+    # of 60 against an L* of 0.17 let an L 21 % off pass a tol of 1e-3)
+    own_scale = max(float(np.linalg.norm(L + dL)), PLAYER_SCALE_FLOOR * pair)
+    return max(_relative(step, pair), _relative(dL, own_scale))
 
 
 # ----------------------------------------------------------------- options

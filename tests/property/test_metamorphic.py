@@ -22,7 +22,7 @@ from lqgame.linalg import EPS, is_stabilizable, solve_state_lyapunov
 from lqgame.strategies import admissible_starts, games
 
 from .conftest import MAX_N, budget, dims
-from .test_leaders import MAX_ITER
+from .test_leaders import MAX_ITER, _gare_accuracy
 
 
 def _rel(a, b):
@@ -97,6 +97,11 @@ def test_leader_iterates_are_covariant(leader, update, seed, data):
         assert abs(ia.value - ib.value) <= 1e-6 * max(abs(ia.value), np.linalg.norm(ia.X), 1.0)
 
 
+def _reached(result, level: float) -> int:
+    """The first iteration whose relative natural gradient is at most ``level`` (the count if none is)."""
+    return next((it.index for it in result.history if it.residual <= level), result.iterations)
+
+
 @budget(60)
 @given(
     leader=st.sampled_from(["L", "K"]),
@@ -120,11 +125,18 @@ def test_scaling_all_costs(leader, update, c, data):
         discount=game.discount,
     )
     s, ss = solve_gare(game), solve_gare(scaled)
-    assert _rel(ss.X, c * s.X) < 1e-9 and _rel(ss.K, s.K) < 1e-8 and _rel(ss.L, s.L) < 1e-8
+    # both solutions carry the rounding the GARE's conditioning allows (thorough profile, seed 2532713296:
+    # ||A|| = 30, R1 = 0.06 I, both residuals 2e-16, the L's 1.2e-8 apart): fixed bounds or that accuracy
+    acc = _gare_accuracy(game, s)
+    assert _rel(ss.X, c * s.X) < max(1e-9, acc)
+    assert _rel(ss.K, s.K) < max(1e-8, 10 * acc) and _rel(ss.L, s.L) < max(1e-8, 10 * acc)
     assert assumption_report(scaled).point == assumption_report(game).point
     a = solve(game, leader=leader, update=update, init=P0, max_iter=MAX_ITER)
     b = solve(scaled, leader=leader, update=update, init=P0, max_iter=MAX_ITER)
-    assert a.converged == b.converged and abs(a.iterations - b.iterations) <= 2 + a.iterations // 50
+    # Iterations to 100 tol, not to tol: where the residual's rounding floor lies near tol, the run ends
+    # when the noise dips below it (same seed: both runs reach 2.5e-8 at iteration 6, then one 2.7e-11,
+    # the other 1.3e-10, 1.8e-10, 1.5e-10, 4.1e-11: 7 and 10 iterations)
+    assert a.converged == b.converged and abs(_reached(a, 1e-8) - _reached(b, 1e-8)) <= 2 + a.iterations // 50
     for ia, ib in zip(a.history, b.history):
         P, Ps = (ia.L, ib.L) if leader == "L" else (ia.K, ib.K)
         assert np.linalg.norm(Ps - P) <= 1e-8 * max(np.linalg.norm(P), 1.0)

@@ -117,6 +117,18 @@ def test_model_free_loop_reaches_the_gare_solution(game, update, estimator, data
         # Q - L0'R2L0 having eigenvalue -4: the first best response spent the 5e7 budget); the run must then
         # say so, never return a false success. (A barely stable *start* is annealed:
         # tests/unit/test_modelfree.py.)
+        if res.reason.startswith("max_iter"):
+            # the estimators' bias can hold the leader at a distance above tol (thorough profile, seed
+            # 2532713296: n = 1, A = 93, K* = 60, the zeroth-order leader stays 1 % from L* for 480
+            # iterations); the run must then say how far it is: its estimate within 3x of the truth
+            L_scale = max(
+                np.linalg.norm(star.L), 1e-3 * np.hypot(np.linalg.norm(star.K), np.linalg.norm(star.L))
+            )
+            true = np.linalg.norm(res.L - star.L) / L_scale
+            last = res.history[-1].residual
+            assert last > 1e-3 and true <= 3 * last, (res.reason, true)  # 1e-3: solve's default tol
+            event("model-free: max_iter at the estimators' bias floor")
+            return
         rho_response = lqgame.solve_follower_riccati(game, L0).spectral_radius
         assert res.reason.startswith("sample budget exhausted") and rho_response > 0.99, (
             res.reason,

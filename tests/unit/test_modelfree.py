@@ -706,3 +706,26 @@ def test_a_barely_stable_best_response_exhausts_the_budget_and_says_so():
     assert lqgame.solve_follower_riccati(g, L0).spectral_radius > 0.995
     with pytest.raises(SampleBudgetExhausted, match="sample budget exhausted"):
         modelfree.solve(g, seed=0, init=L0, max_samples=5_000_000)
+
+
+def test_a_large_follower_gain_does_not_hide_the_leaders_error():
+    """Regression (thorough profile, seed 2532713296): with K* = 60 and L* = 0.17 the start's L, 21 % from
+    L*, was 8e-4 of the pair's norm, and the run reported convergence at iteration 0 (tol 1e-3); the
+    leader's own distance is now bounded too. Here the zeroth-order estimators' bias holds the leader
+    1 % from L*, and the run says so."""
+    g = lqgame.LQGame(
+        A=[[92.91437161]],
+        B1=[[1.52243636]],
+        B2=[[-0.35820616, 1.57619423]],
+        Q=[[-140.61972605]],
+        R1=[[0.03847168]],
+        R2=[[10.94066672, -0.90108181], [-0.90108181, 14.40156175]],
+        Sigma=[[1.0]],
+    )
+    L0 = np.array([[0.06173346], [-0.19186685]])
+    star = lqgame.solve_gare(g)
+    res = modelfree.solve(g, seed=0, init=L0, update="natural-gradient", estimator="zeroth-order")
+    true = np.linalg.norm(res.L - star.L) / np.linalg.norm(star.L)
+    assert not res.converged and res.reason.startswith("max_iter")
+    assert res.history[-1].residual > 1e-3 and 0.5 < true / res.history[-1].residual < 2
+    assert np.linalg.norm(L0 - star.L) / np.linalg.norm(star.L) > 0.2 > 10 * true
