@@ -134,6 +134,9 @@ NEWTON_QUADRATIC = 1e-6
 NEWTON_PREDICTED = 1e-15
 #: a Riccati solution is accepted when its relative residual is below this
 RESIDUAL_RTOL = 1e-8
+#: ... and Newton's refinement ends where its steps stall (:func:`_stalled`) at a relative residual below
+#: this: the equation is solved to working precision, the steps' size is its conditioning
+STALLED_RESIDUAL_RTOL = 1e3 * EPS
 #: structure-preserving doubling: at most this many steps (each squares the error) ...
 SDA_MAX_STEPS = 30
 #: ... stopping when a step changes the solution by less than this, relatively (Newton refines after)
@@ -261,8 +264,8 @@ def solve_follower_riccati(
     :func:`_doubling_candidates`), and if that fails or its result is rejected below, by
     ``scipy.linalg.solve_discrete_are``; the direct solution is then refined by the same Hewer
     iteration from its gain. Either way the iteration runs until the gain stops changing (relative
-    ``1e-9``, which Newton turns into rounding level, or steps that stop shrinking below the rounding
-    floor ``100 eps ||Y||`` of an ill-conditioned closed loop, :func:`_rounding_floor`; at most 60 steps).
+    ``1e-9``, which Newton turns into rounding level, or steps that stop shrinking at a relative residual
+    below ``1e3 eps`` on an ill-conditioned equation, :func:`_stalled`; at most 60 steps).
     Hewer's iteration converges to the maximal solution from any stabilizing gain, so it also repairs
     an inaccurate direct solve; the result is accepted only if the refinement settled, the returned
     gain is stabilizing and the relative residual is below ``1e-8``. ``X`` is exactly the value of the
@@ -394,23 +397,24 @@ def _hewer_step(problem: _FollowerProblem, K: np.ndarray) -> tuple[np.ndarray, n
 
 
 def _stalled(step: float, previous: float | None) -> bool:
-    """Whether a small Newton step failed to halve the last one (quadratic convergence would have)."""
+    """Whether a small Newton step failed to halve the last one (quadratic convergence would have).
+
+    Newton's steps stall where rounding, magnified by the equation's conditioning, is as large as the
+    step; the refinements then stop if the residual is at :data:`STALLED_RESIDUAL_RTOL`. A fixed
+    :data:`REFINE_RTOL` alone is met only by chance there (the metamorphic suite's
+    SCIPY_ILL_CONDITIONED example; a strategies draw whose steps wander between 4e-9 and 7e-7 at a
+    residual near eps), while an equation with no real solution, whose iterates also wander, keeps a
+    residual far above it.
+    """
     return previous is not None and step <= NEWTON_QUADRATIC and 2.0 * step > previous
 
 
-def _rounding_floor(A_cl: np.ndarray) -> float:
-    """The smallest relative gain step rounding allows: ``100 eps ||Y||``, ``Y = A_cl Y A_cl' + I``.
-
-    ``||Y||`` is the conditioning of the closed loop's Stein operator, by which each Lyapunov solve
-    of a Newton (Hewer) step magnifies rounding.
-    """
-    # Without it a fixed REFINE_RTOL is met only by chance on ill-conditioned games (the metamorphic
-    # suite's SCIPY_ILL_CONDITIONED example: the steps wander around 1e-8 for all 60 steps).
-    try:
-        Y = solve_state_lyapunov(A_cl, np.eye(A_cl.shape[0]))
-        return 100.0 * EPS * float(np.linalg.norm(Y, 2)) if np.all(np.isfinite(Y)) else 0.0
-    except (np.linalg.LinAlgError, ValueError):
-        return 0.0
+def _follower_residual(problem: _FollowerProblem, X: np.ndarray) -> float:
+    """The follower equation's relative residual ``||Res(X)||_F / (||A_L'XA_L|| + ||Q - L'R2L|| + ||X||)``."""
+    AXA = problem.A_L.T @ X @ problem.A_L
+    residual = np.linalg.norm(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
+    scale = np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X)
+    return float(residual / max(scale, np.finfo(float).tiny))
 
 
 def _refine_follower(
@@ -421,7 +425,7 @@ def _refine_follower(
     ``first`` is the first step's :func:`_hewer_step` when the caller has made it already.
     """
     game = problem.game
-    previous, floor = None, None
+    previous = None
     for _ in range(max_steps):
         X, K_new, E_min = _hewer_step(problem, K) if first is None else first
         first = None
@@ -429,10 +433,8 @@ def _refine_follower(
         K = K_new
         if _settled(step, previous):
             break
-        if _stalled(step, previous):
-            floor = _rounding_floor(problem.A_L - game.B1 @ K) if floor is None else floor
-            if step <= floor:
-                break  # Newton's steps no longer shrink and are at the size rounding allows
+        if _stalled(step, previous) and _follower_residual(problem, X) <= STALLED_RESIDUAL_RTOL:
+            break  # the steps stopped shrinking at a solution to working precision
         previous = step
     else:
         raise NotStabilizingError(
@@ -442,13 +444,11 @@ def _refine_follower(
         )
     A_cl = problem.A_L - game.B1 @ K
     eig, rho = closed_loop_certificate(A_cl, spectrum)
-    AXA = problem.A_L.T @ X @ problem.A_L
-    residual = np.linalg.norm(_follower_map_terms(game, problem.A_L, problem.Qt, X, AXA))
-    res_scale = np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X)
-    if not (rho < 1.0 and residual <= RESIDUAL_RTOL * res_scale):
+    residual = _follower_residual(problem, X)
+    if not (rho < 1.0 and residual <= RESIDUAL_RTOL):
         raise NotStabilizingError(
             f"the follower's Riccati equation has no stabilizing solution that could be computed accurately "
-            f"(relative residual {residual / res_scale:.3g}, spectral radius {rho:.6g})"
+            f"(relative residual {residual:.3g}, spectral radius {rho:.6g})"
         )
     return FollowerRiccatiSolution(K=K, X=X, closed_loop_eigenvalues=eig, E_min=E_min, closed_loop=A_cl)
 
@@ -626,7 +626,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
         if not np.all(np.isfinite(X0)):
             raise np.linalg.LinAlgError("non-finite solution")
         KL = gains(symmetrize(X0))
-        settled, previous, floor = False, None, None
+        settled, previous = False, None
         for _ in range(REFINE_MAX_STEPS):
             K, L = KL[:m1], KL[m1:]
             # the value equation's solve decides stability too (X is None unless the closed loop is Schur)
@@ -641,11 +641,9 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
             if _settled(step, previous):
                 settled = True
                 break
-            if _stalled(step, previous):
-                floor = _rounding_floor(game.A - B @ KL) if floor is None else floor
-                if step <= floor:  # the steps stopped shrinking at the size rounding allows
-                    settled = True
-                    break
+            if _stalled(step, previous) and _gare_residual(game, B, R, X) <= STALLED_RESIDUAL_RTOL:
+                settled = True  # the steps stopped shrinking at a solution to working precision
+                break
             previous = step
         if not settled:
             raise _RefinementFailed(f"Newton's refinement did not settle in {REFINE_MAX_STEPS} steps")

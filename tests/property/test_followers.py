@@ -13,7 +13,7 @@ from hypothesis import assume, event, given
 from hypothesis import strategies as st
 
 from lqgame import LQGame, NotStabilizingError, best_response, solve_follower_riccati
-from lqgame.linalg import EPS
+from lqgame.linalg import EPS, term_magnitude
 from lqgame.linalg import solve_state_lyapunov as state_matrix_of
 from lqgame.starts import admissibility
 from lqgame.strategies import admissible_starts, games
@@ -52,6 +52,24 @@ def _pair_closed_loop(game, player, leader_policy, gain):
 
 def _answer_closed_loop(game, player, leader_policy, exact):
     return _pair_closed_loop(game, player, leader_policy, exact.gain)
+
+
+def _gain_allowance(game, player, leader_policy, exact, residual):
+    """How far from the answer a gain with relative ``residual`` may be: ``||M - M*|| <~ ||U|| / lmin(E)``.
+
+    Near the answer the follower's residual matrix ``U = R M - B'X A_cl`` is ``E (M - M*)`` to first
+    order (``E = R1 + B1'XB1``, or ``R2 - B2'XB2`` for the maximizer), and its relative residual is
+    ``||U||`` over the size of the terms it sums (:func:`lqgame.linalg.term_magnitude`), which can be
+    much larger than ``||E M||``; all on the folded game, where the followers compute it.
+    """
+    f = game.folded()
+    K, L = (exact.gain, leader_policy) if player == "K" else (leader_policy, exact.gain)
+    Kf, Lf = game.folded_policy("K", K), game.folded_policy("L", L)
+    A_cl = f.A - f.B1 @ Kf - f.B2 @ Lf
+    R, B, M, sign = (f.R1, f.B1, Kf, 1.0) if player == "K" else (f.R2, f.B2, Lf, -1.0)
+    E = R + sign * B.T @ exact.X @ B
+    scale = term_magnitude(R, M) + term_magnitude(B.T, exact.X, A_cl)
+    return residual * scale / float(np.linalg.eigvalsh(0.5 * (E + E.T))[0])
 
 
 def _hessian_condition(game, player, leader_policy, exact):
@@ -109,7 +127,13 @@ def _check_follower(game, player, method, leader_policy, data):
         (GRADIENT_TOL if method == "gradient" else 1e-8) * scale, 10 * tol
     )
     gain_rtol = 1e-3 if method == "gradient" else 1e-5
-    assert np.linalg.norm(resp.gain - exact.gain) <= gain_rtol * max(np.linalg.norm(exact.gain), 1.0)
+    # or what the stopping rule allows: the residual's scale is the size of the terms it sums (thorough
+    # profile, seed 1284978113: a gradient run stopped at 9.9e-7 with its gain 1.06e-3 of ||M*|| away)
+    allowed = max(
+        gain_rtol * max(np.linalg.norm(exact.gain), 1.0),
+        10 * _gain_allowance(game, player, leader_policy, exact, seen[-1].residual),
+    )
+    assert np.linalg.norm(resp.gain - exact.gain) <= allowed
     for it in seen:  # every iterate's value lies on the far side of the answer: X_i >= X+ (player 1)
         assert np.linalg.eigvalsh(sign * (it.X - exact.X))[0] >= -tol
     return resp

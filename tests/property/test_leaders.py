@@ -235,7 +235,7 @@ def _orders_of_convergence(err, floor):
 def _assert_quadratic_tail(game, result, leader):
     """C2: the quasi-Newton errors accelerate like a quadratic method's: some order estimate
     (``_orders_of_convergence``) on the way to the solution is at least 1.5 (on a tail of at most
-    two estimates: both at least 1.25, see below).
+    two estimates, or else a one-step contraction below 1e-3, see below).
 
     A linear method gives 1 at every step; the paper's quadratic bound (with an unnamed
     constant) only bites once the error is small, so the early steps may be slower (see the
@@ -249,16 +249,20 @@ def _assert_quadratic_tail(game, result, leader):
     """
     err, P_star = _errors(result, leader)
     conditioning = np.linalg.norm(result.report.gare.Y, 2) / np.linalg.eigvalsh(game.Sigma)[0]
-    orders = _orders_of_convergence(err, 10.0 * EPS * conditioning * (1.0 + float(np.linalg.norm(P_star))))
+    floor = 10.0 * EPS * conditioning * (1.0 + float(np.linalg.norm(P_star)))
+    orders = _orders_of_convergence(err, floor)
     _event("quadratic tail: " + ("order measured" if orders else "too few steps to measure the order"))
     if len(orders) > 2:
         assert max(orders) >= 1.5, (orders, err)
     elif orders:
-        # A tail that reaches the floor in two estimates may not show the asymptotic order yet (thorough
-        # profile, seed 2532713296: errors 0.57, 1.0e-2, 3.0e-5, 9.7e-9, then 2.8e-15 below the floor;
-        # e_(j+1)/e_j^2 = 0.03, 0.27, 11: C still growing, orders 1.46 and 1.37). A linear method's
-        # ratios e_(j+1)/e_j stay constant (order 1); superlinear shrinking of them is what it must show.
-        assert max(orders) >= 1.5 or min(orders) >= 1.25, (orders, err)
+        # A tail that reaches the floor within two estimates may not show the asymptotic order yet, and a
+        # long first step lowers the first estimate (thorough profile: errors 0.57, 1.0e-2, 3.0e-5, 9.7e-9
+        # with orders 1.46, 1.37, seed 2532713296; 4.1, 4.9e-3, 2.2e-5, 1.0e-8 with 0.81, 1.41, seed
+        # 1284978113; the next errors, 2.8e-15 and 5.3e-14, lie below the floor). Newton's step then
+        # shows as a one-step contraction e_(j+1)/e_j below 1e-3 (0.00032 and 0.00048 there); the natural
+        # gradient's rate 1 - lmin(O*)/lmax(O*) is that small only where cond(O*) < 1.001.
+        ratios = [b / a for a, b in zip(err, err[1:]) if a > b > floor]
+        assert max(orders) >= 1.5 or min(ratios) < 1e-3, (orders, err)
     return err
 
 

@@ -6,6 +6,8 @@ Correctness only (the speed is measured by ``make bench``); every test runs in w
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -142,7 +144,7 @@ def test_follower_riccati_falls_back_when_doubling_is_rejected(case1, monkeypatc
     assert rel(fallback.X, direct.X) < 1e-12
 
 
-def test_hewer_refinement_stops_at_the_rounding_floor_of_an_ill_conditioned_closed_loop():
+def test_hewer_refinement_stops_at_the_rounding_floor_of_an_ill_conditioned_closed_loop(monkeypatch):
     """The metamorphic suite's SCIPY_ILL_CONDITIONED game with B2 = 0: ||Y|| = 2.4e9, where Newton's steps
     wander around 1e-8 and a fixed 1e-9 is met only by chance; at the floor the answer is still checked."""
     g = random_game(
@@ -158,8 +160,28 @@ def test_hewer_refinement_stops_at_the_rounding_floor_of_an_ill_conditioned_clos
     assert np.linalg.norm(Y, 2) > 1e9 and sol.spectral_radius < 1
     X = sla.solve_discrete_are(f.A, f.B1, f.Q, f.R1)
     assert rel(sol.X, X) < 1e2 * la.EPS * np.linalg.norm(Y, 2)
-    # the floor's test itself: a small step that did not halve the last one, below 100 eps ||Y||
+    assert (
+        sol.X is not None
+        and ric._follower_residual(ric._FollowerProblem(f, L), sol.X) < ric.STALLED_RESIDUAL_RTOL
+    )
+    # the stall test itself: a small step that did not halve the last one
     assert ric._stalled(8.6e-8, 9.1e-8) and not ric._stalled(1e-9, 1e-4) and not ric._stalled(1e-5, 2e-5)
+    monkeypatch.setattr(ric, "_stalled", lambda step, previous: False)  # the fixed rule alone
+    with pytest.raises(lqgame.NotStabilizingError, match="did not settle"):
+        lqgame.solve_follower_riccati(lqr, L)
+
+
+def test_gare_refinement_ends_where_its_steps_stall_at_a_working_precision_residual(monkeypatch):
+    """Regression (the thorough profile's strategies draw 2561 of 3000 (a1) games): n = 11 with cross
+    terms, ||Y*|| = 9e5, cond(E) = 5e4; Newton's steps wander between 4e-9 and 7e-7 at a residual near
+    eps and never meet 1e-9, so the game was reported to have no stabilizing GARE solution."""
+    g = lqgame.load_game(Path(__file__).parent / "data" / "stalled_newton_game.json")
+    sol = lqgame.solve_gare(g)
+    assert sol.residual < ric.STALLED_RESIDUAL_RTOL and sol.spectral_radius < 1
+    assert lqgame.assumption_report(g).a1
+    monkeypatch.setattr(ric, "_stalled", lambda step, previous: False)  # the fixed rule alone
+    with pytest.raises(lqgame.AssumptionError, match="did not settle"):
+        lqgame.solve_gare(g)
 
 
 def test_modal_stabilizing_gain_moves_only_the_unstable_modes():
