@@ -29,6 +29,7 @@ from lqgame import (
     state_matrix,
     value_matrix,
 )
+from lqgame.linalg import EPS
 from lqgame.strategies import admissible_starts, games
 
 from ..conftest import comparison_lemma_2_residuals
@@ -102,24 +103,25 @@ def _richardson(fun, P, E, h, order, f0):
     return (4.0 * diff(h / 2) - diff(h)) / 3.0
 
 
-def _derivative(fun, P, E, order, h0):
+def _derivative(fun, P, E, order, h0, noise=None):
     """First or second directional derivative by Richardson extrapolation with an adaptive step.
 
     Returns ``(estimate, error)``. Estimates at the steps h0, h0/4, h0/16, ... (a step
     whose points leave the function's domain, ``NotStabilizingError``, is skipped),
-    down to the step where rounding, about ``1e3 eps |f| / h^order``, would exceed
-    1e-4 of ``|f| / h0^order``; returned: the estimate with the smallest error bound,
-    its disagreement with its predecessor plus ``1e2 eps |f| / h^order`` (truncation
-    error falls and rounding error rises as the step shrinks; the bound is smallest
-    where they cross), and that bound. The games differ in scale by orders of
-    magnitude, so no fixed step fits them all.
+    down to the step where rounding, about ``noise |f| / h^order`` (``noise`` the relative
+    accuracy of ``fun``, ``1e3 eps`` unless given), would exceed 1e-4 of ``|f| / h0^order``;
+    returned: the estimate with the smallest error bound, its disagreement with its
+    predecessor plus ``0.1 noise |f| / h^order`` (truncation error falls and rounding error
+    rises as the step shrinks; the bound is smallest where they cross), and that bound. The
+    games differ in scale by orders of magnitude, so no fixed step fits them all.
     """
     from lqgame import NotStabilizingError
 
     f0 = fun(P)
     eps = np.finfo(float).eps
+    noise = 1e3 * eps if noise is None else noise
     h, estimates = h0, []
-    while 1e3 * eps * abs(f0) / h**order <= 1e-4 * max(abs(f0), 1e-300) / h0**order:
+    while noise * abs(f0) / h**order <= 1e-4 * max(abs(f0), 1e-300) / h0**order:
         try:
             estimates.append((_richardson(fun, P, E, h, order, f0), h))
         except NotStabilizingError:
@@ -129,7 +131,7 @@ def _derivative(fun, P, E, order, h0):
     # error bound of each estimate: its disagreement with the previous one plus its rounding bound
     # (the rounding term keeps a chance agreement of two rounding-dominated estimates from winning)
     bounds = [
-        abs(b[0] - a[0]) + 1e2 * eps * abs(f0) / b[1] ** order for a, b in zip(estimates, estimates[1:])
+        abs(b[0] - a[0]) + 0.1 * noise * abs(f0) / b[1] ** order for a, b in zip(estimates, estimates[1:])
     ]
     k = int(np.argmin(bounds))
     return estimates[k + 1][0], bounds[k]
@@ -159,7 +161,11 @@ def test_hessian_of_the_leader_value_function(leader, data):
     h0 = min(1e-2 * (1.0 + np.linalg.norm(P_star)), 0.1 * np.sqrt(f_scale / np.abs(w).max()))
     for _ in range(2):
         E = _unit(rng, P_star.shape)
-        fd, err = _derivative(value, P_star, E, 2, h0)
+        # g is a Riccati solve, accurate to about eps ||Y*|| relative (Y* = A_cl Y* A_cl' + Sigma), not to
+        # a fixed 1e3 eps: on a 9-state draw of the thorough profile (seed 993832118, ||Y*|| = 1.5e5) two
+        # solver versions' values differed by 6e-12 relative and the second difference missed by 6e-4
+        noise = EPS * max(1e3, 10.0 * float(np.linalg.norm(star.Y, 2)) / np.linalg.eigvalsh(game.Sigma)[0])
+        fd, err = _derivative(value, P_star, E, 2, h0, noise=noise)
         formula = float(E.ravel() @ H @ E.ravel())
         assert abs(fd - formula) <= 1e-6 * abs(formula) + 10 * err, (fd, err, formula)
         # sharp: the difference quotients resolve the curvature (to 1.4e-3 of its largest eigenvalue on a draw

@@ -14,7 +14,7 @@
 
 import numpy as np
 import scipy.linalg as sla
-from hypothesis import example, given
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 from lqgame import LQGame, assumption_report, random_game, solve, solve_gare
@@ -52,6 +52,15 @@ def _transform(rng, n):
     return (U * np.exp(rng.uniform(np.log(0.5), np.log(2.0), n))) @ W
 
 
+def _folding_scale(game) -> float:
+    """The size of the terms the folded state cost sums: ``||Q|| + ||S1 R1^-1 S1'|| + ||S2 R2^-1 S2'||``."""
+    return float(
+        np.linalg.norm(game.Q)
+        + np.linalg.norm(game.S1 @ np.linalg.solve(game.R1, game.S1.T))
+        + np.linalg.norm(game.S2 @ np.linalg.solve(game.R2, game.S2.T))
+    )
+
+
 @budget(80)
 @given(game=games("a1", max_n=MAX_N), seed=st.integers(0, 2**32 - 1))
 def test_change_of_state_coordinates(game, seed):
@@ -63,7 +72,13 @@ def test_change_of_state_coordinates(game, seed):
     assert rm.point == r.point
     assert _rel(sm.X, Ti.T @ s.X @ Ti) < 1e-8
     assert _rel(sm.K, s.K @ Ti) < 1e-7 and _rel(sm.L, s.L @ Ti) < 1e-7
-    assert abs(sm.value - s.value) <= 1e-9 * (abs(s.value) + np.linalg.norm(s.X) * np.trace(game.Sigma))
+    # folding the cross terms rounds Q~ at the size of the terms it sums, which Tr(dQ~ Y*) carries into the
+    # value (thorough profile, seed 993832118: n = 1, L* = 1796 from S2, values 5e-9 apart, both residuals
+    # at eps); the fixed bound or that
+    folding = 1e2 * EPS * _folding_scale(game) * np.linalg.norm(s.Y) * np.trace(game.Sigma)
+    assert abs(sm.value - s.value) <= max(
+        1e-9 * (abs(s.value) + np.linalg.norm(s.X) * np.trace(game.Sigma)), folding
+    )
     # eigenvalues of a non-normal closed loop move by up to ~sqrt(eps) under rounding
     assert abs(sm.spectral_radius - s.spectral_radius) < 1e-7
     assert abs(rm.a1_margin - r.a1_margin) < 1e-7 * max(1.0, abs(r.a1_margin))
@@ -212,6 +227,12 @@ def test_a_maximizer_without_influence_leaves_an_LQR_problem(game):
     except (np.linalg.LinAlgError, ValueError):
         ok = False
     rep = assumption_report(lqr_game)
+    if ok and EPS * conditioning > 1e-4 and not rep.has_stabilizing_solution:
+        # undecidable in double precision: scipy's closed loop is as near the circle as its rounding (thorough
+        # profile, seed 993832118: spectral radius 1 - 1e-14, ||Y|| = 1.9e14, the pencil's eigenvalues within
+        # 2e-15 of the circle), where lqgame's refusal is the answer the brief asks for; either is accepted
+        event("LQR: a closed loop on the unit circle to rounding; no stabilizing solution decidable")
+        return
     if ok and not np.linalg.eigvalsh(game.R1 + b * game.B1.T @ X @ game.B1)[0] > 0:
         # a stabilizing DARE solution that is no minimum (R1 + B1'XB1 indefinite): neither (a1) nor (a2)
         # holds, however it is reported (see LQR_NOT_A_MINIMUM)
