@@ -80,16 +80,20 @@ def test_gradients_equal_finite_differences(game, size, data):
         / size_P
     )
     scale_g = np.linalg.norm(gK) + np.linalg.norm(gL) + floor
+    # f is a Lyapunov solve, accurate to about eps ||Y|| relative, not to a fixed 1e3 eps (thorough profile,
+    # seed 3467837891: n = 2, spectral radius 0.9994, ||Y|| = 1.7e5, the difference quotient 1e-5 off)
+    noise = EPS * max(1e3, 10.0 * float(np.linalg.norm(Y, 2)) / np.linalg.eigvalsh(game.Sigma)[0])
     assert np.linalg.norm(nK @ Y - gK) <= 1e-10 * scale_g and np.linalg.norm(nL @ Y - gL) <= 1e-10 * scale_g
     for _ in range(2):
         DK, DL = _unit(rng, K.shape), _unit(rng, L.shape)
-        fdK = _derivative(lambda P: cost(game, P, L), K, DK, 1, 1e-2 * size_P)
-        fdL = _derivative(lambda P: cost(game, K, P), L, DL, 1, 1e-2 * size_P)
+        fdK = _derivative(lambda P: cost(game, P, L), K, DK, 1, 1e-2 * size_P, noise=noise)
+        fdL = _derivative(lambda P: cost(game, K, P), L, DL, 1, 1e-2 * size_P, noise=noise)
         for (fd, err), exact in ((fdK, float(np.sum(gK * DK))), (fdL, float(np.sum(gL * DL)))):
             assert abs(fd - exact) <= 1e-6 * max(abs(fd), abs(exact)) + 10 * err + floor, (fd, err, exact)
-            assert (
-                err <= 1e-4 * abs(exact) + 100 * floor
-            )  # sharp: the difference quotients resolve the gradient
+            # sharp: the difference quotients resolve the gradient, to 1e-4, or to what f's accuracy allows (a
+            # difference quotient's best error grows like the noise to the power 2/3)
+            resolution = 1e-4 if noise <= 1e3 * EPS else 1e-4 * np.cbrt(noise / (1e3 * EPS)) ** 2
+            assert err <= resolution * abs(exact) + 100 * floor, (err, exact, resolution)
 
 
 def _richardson(fun, P, E, h, order, f0):

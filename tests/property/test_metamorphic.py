@@ -17,7 +17,7 @@ import scipy.linalg as sla
 from hypothesis import event, example, given
 from hypothesis import strategies as st
 
-from lqgame import LQGame, assumption_report, random_game, solve, solve_gare
+from lqgame import LQGame, NotStabilizingError, assumption_report, random_game, solve, solve_gare
 from lqgame.linalg import EPS, is_stabilizable, solve_state_lyapunov
 from lqgame.strategies import admissible_starts, games
 
@@ -221,7 +221,12 @@ def test_a_maximizer_without_influence_leaves_an_LQR_problem(game):
         # Stein operator, ||Y|| with Y = A_K Y A_K' + I (found by the thorough profile: scipy's residual
         # was 4.4e-8 of the scale on a near-boundary n = 7 game with ||Y|| = 2.4e9, where a stabilizing
         # solution exists and lqgame's residual is 2e-15); a fixed 1e-8 would call that "no solution"
-        conditioning = np.linalg.norm(solve_state_lyapunov(A_K, np.eye(game.n)), 2) if schur else 1.0
+        try:
+            conditioning = np.linalg.norm(solve_state_lyapunov(A_K, np.eye(game.n)), 2) if schur else 1.0
+        except (
+            NotStabilizingError
+        ):  # scipy's closed loop too near the circle for a Stein solve (seed 3467837891)
+            conditioning = np.inf
         allowed = max(1e-8, EPS * conditioning)
         ok = schur and residual <= allowed * (np.linalg.norm(X) + np.linalg.norm(game.Q) + 1.0)
     except (np.linalg.LinAlgError, ValueError):
@@ -232,6 +237,9 @@ def test_a_maximizer_without_influence_leaves_an_LQR_problem(game):
         # profile, seed 993832118: spectral radius 1 - 1e-14, ||Y|| = 1.9e14, the pencil's eigenvalues within
         # 2e-15 of the circle), where lqgame's refusal is the answer the brief asks for; either is accepted
         event("LQR: a closed loop on the unit circle to rounding; no stabilizing solution decidable")
+        return
+    if ok and not np.isfinite(conditioning):  # both found one, scipy's too near the circle to compare with
+        event("LQR: scipy's closed loop too near the circle for a Stein solve")
         return
     if ok and not np.linalg.eigvalsh(game.R1 + b * game.B1.T @ X @ game.B1)[0] > 0:
         # a stabilizing DARE solution that is no minimum (R1 + B1'XB1 indefinite): neither (a1) nor (a2)
