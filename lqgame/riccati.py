@@ -401,10 +401,8 @@ def _stalled(step: float, previous: float | None) -> bool:
 
     Newton's steps stall where rounding, magnified by the equation's conditioning, is as large as the
     step; the refinements then stop if the residual is at :data:`STALLED_RESIDUAL_RTOL`. A fixed
-    :data:`REFINE_RTOL` alone is met only by chance there (the metamorphic suite's
-    SCIPY_ILL_CONDITIONED example; a strategies draw whose steps wander between 4e-9 and 7e-7 at a
-    residual near eps), while an equation with no real solution, whose iterates also wander, keeps a
-    residual far above it.
+    :data:`REFINE_RTOL` alone is met there only by chance, while an equation with no real solution,
+    whose iterates also wander, keeps a residual far above it (the cases: ``docs/findings.md``).
     """
     return previous is not None and step <= NEWTON_QUADRATIC and 2.0 * step > previous
 

@@ -16,8 +16,9 @@ working game; a K-leader runs on the mirrored simulator, ERRATA 13):
   ``L <- L + O_hat^{-1} V_hat`` (Algorithm 2, ``update="quasi-newton"``), until the estimated
   distance of the pair to the equilibrium, relative to the equilibrium, is at most ``tol``, and
   so is the leader's own: ``||(dK, dL)|| <= tol ||(K + dK, L + dL)||`` and ``||dL|| <= tol
-  ||L + dL||`` (an ``L`` below 1e-3 of the pair is measured against that) with ``G_hat [dK; dL] =
-  -[U_hat; V_hat]``, the Newton step of the saddle point (``G`` the estimated action Hessian). Near ``L*`` the
+  ||L + dL||`` (an ``L`` below 1e-3 of the pair is measured against that) with
+  ``G_hat [dK; dL] = -[U_hat; V_hat]``, the Newton step of the saddle point (``G`` the estimated
+  action Hessian). Near ``L*`` the
   natural gradient is ``-2 O*(L - L*)`` to first order (ERRATA 16), so the relative natural
   gradient alone would stop up to ``cond(O*)`` times farther than ``tol``; the curvature
   takes that out, and an ill-conditioned ``O*`` costs iterations (and samples) instead of
@@ -385,8 +386,8 @@ def _equilibrium_distance(leader: Estimate, follower: Estimate, K: np.ndarray, L
     dK = -own - moved
     step = np.concatenate([dK.ravel(), dL.ravel()])
     pair = float(np.hypot(np.linalg.norm(K + dK), np.linalg.norm(L + dL)))
-    # and the leader's own: against the pair alone, a large follower gain hides the leader's error (a K*
-    # of 60 against an L* of 0.17 let an L 21 % off pass a tol of 1e-3)
+    # and the leader's own: against the pair alone, a large follower gain hides the leader's error
+    # (tests/unit/test_modelfree.py::test_a_large_follower_gain_does_not_hide_the_leaders_error)
     own_scale = max(float(np.linalg.norm(L + dL)), PLAYER_SCALE_FLOOR * pair)
     return max(_relative(step, pair), _relative(dL, own_scale))
 
