@@ -244,3 +244,17 @@ def test_adaptive_is_ignored_by_the_exact_follower(case1):
     a = lqgame.solve(case1, follower="exact", follower_tol="adaptive")
     b = lqgame.solve(case1, follower="exact")
     assert np.array_equal(a.X, b.X)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=lqgame.AssumptionError,
+    reason="open: Newton's steps wander between 1e-8 and 3e-5 (||X|| = 2e10, ||Y|| = 7e9) at residuals "
+    "of 4e-12 to 5e-11, above the stall rule's 1e3 eps, and the report says no stabilizing solution "
+    "exists, where scipy's has spectral radius 0.873 and relative residual 8e-8 (docs/findings.md)",
+)
+def test_gare_of_an_extremely_ill_conditioned_lqr_game():
+    """Found by the thorough profile (seed 99858011): a 7-state LQR game (B2 = 0) with ||A|| = 92."""
+    g = lqgame.load_game(Path(__file__).parent / "data" / "lqr_newton_wanders.json")
+    sol = lqgame.solve_gare(g)
+    assert sol.spectral_radius < 1 and sol.residual <= ric.RESIDUAL_RTOL
