@@ -33,6 +33,7 @@ from .linalg import (
     solve_state_lyapunov,
     solve_symmetric,
     symmetrize,
+    term_magnitude,
     try_value_lyapunov,
 )
 from .threads import blas_threads
@@ -135,7 +136,8 @@ NEWTON_PREDICTED = 1e-15
 #: a Riccati solution is accepted when its relative residual is below this
 RESIDUAL_RTOL = 1e-8
 #: ... and Newton's refinement ends where its steps stall (:func:`_stalled`) at a relative residual below
-#: this: the equation is solved to working precision, the steps' size is its conditioning
+#: this (times the size of its Stein equation's terms, :func:`_stalled_residual_bound`): the equation is
+#: solved to working precision, the steps' size is its conditioning
 STALLED_RESIDUAL_RTOL = 1e3 * EPS
 #: structure-preserving doubling: at most this many steps (each squares the error) ...
 SDA_MAX_STEPS = 30
@@ -265,7 +267,8 @@ def solve_follower_riccati(
     ``scipy.linalg.solve_discrete_are``; the direct solution is then refined by the same Hewer
     iteration from its gain. Either way the iteration runs until the gain stops changing (relative
     ``1e-9``, which Newton turns into rounding level, or steps that stop shrinking at a relative residual
-    below ``1e3 eps`` on an ill-conditioned equation, :func:`_stalled`; at most 60 steps).
+    at its rounding floor on an ill-conditioned equation, :func:`_stalled` and
+    :func:`_stalled_residual_bound`; at most 60 steps).
     Hewer's iteration converges to the maximal solution from any stabilizing gain, so it also repairs
     an inaccurate direct solve; the result is accepted only if the refinement settled, the returned
     gain is stabilizing and the relative residual is below ``1e-8``. ``X`` is exactly the value of the
@@ -397,22 +400,54 @@ def _hewer_step(problem: _FollowerProblem, K: np.ndarray) -> tuple[np.ndarray, n
 
 
 def _stalled(step: float, previous: float | None) -> bool:
-    """Whether a small Newton step failed to halve the last one (quadratic convergence would have).
+    """Whether a Newton step failed to halve the last one (quadratic convergence would have).
 
     Newton's steps stall where rounding, magnified by the equation's conditioning, is as large as the
-    step; the refinements then stop if the residual is at :data:`STALLED_RESIDUAL_RTOL`. A fixed
-    :data:`REFINE_RTOL` alone is met there only by chance, while an equation with no real solution,
-    whose iterates also wander, keeps a residual far above it (the cases: ``docs/findings.md``).
+    step (on the most ill-conditioned equations found, steps of 1e-5); the refinements then stop if the
+    residual is at its rounding floor (:func:`_stalled_residual_bound`). A fixed :data:`REFINE_RTOL`
+    alone is met there only by chance, while an equation with no real solution, whose iterates also
+    wander, keeps a residual far above the floor (the cases: ``docs/findings.md``). Steps that fail to
+    halve far from the solution (linear convergence) are not at the floor either, so the size of the
+    step is not part of the test.
     """
-    return previous is not None and step <= NEWTON_QUADRATIC and 2.0 * step > previous
+    return previous is not None and 2.0 * step > previous
+
+
+def _stalled_residual_bound(A_cl: np.ndarray, X: np.ndarray, M: np.ndarray, scale: float) -> float:
+    """The residual at which a stalled refinement is solved to working precision.
+
+    A Newton iterate solves the Stein equation ``X = A_cl' X A_cl + M``; a backward-stable solve is
+    exact for data changed by a few ``eps`` times the terms it sums, ``|A_cl|'|X||A_cl| + |M| + |X|``
+    (:func:`lqgame.linalg.term_magnitude`). Where the closed loop is far from normal (``||A_cl|| >> 1``
+    although it is Schur) those terms dwarf the Riccati residual's ``scale``, and no step can bring the
+    residual below ``eps`` times their ratio. The bound is :data:`STALLED_RESIDUAL_RTOL` times that
+    ratio (at least 1); the final acceptance, :data:`RESIDUAL_RTOL`, still applies.
+    """
+    terms = term_magnitude(A_cl.T, X, A_cl) + float(np.linalg.norm(M)) + float(np.linalg.norm(X))
+    return STALLED_RESIDUAL_RTOL * max(1.0, terms / max(scale, np.finfo(float).tiny))
+
+
+def _follower_residual_and_scale(problem: _FollowerProblem, X: np.ndarray) -> tuple[float, float]:
+    """The follower equation's relative residual (:func:`_follower_residual`) and its scale."""
+    AXA = problem.A_L.T @ X @ problem.A_L
+    residual = np.linalg.norm(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
+    scale = float(np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X))
+    return float(residual / max(scale, np.finfo(float).tiny)), scale
 
 
 def _follower_residual(problem: _FollowerProblem, X: np.ndarray) -> float:
     """The follower equation's relative residual ``||Res(X)||_F / (||A_L'XA_L|| + ||Q - L'R2L|| + ||X||)``."""
-    AXA = problem.A_L.T @ X @ problem.A_L
-    residual = np.linalg.norm(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
-    scale = np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X)
-    return float(residual / max(scale, np.finfo(float).tiny))
+    return _follower_residual_and_scale(problem, X)[0]
+
+
+def _follower_stalled_at_floor(problem: _FollowerProblem, K: np.ndarray, X: np.ndarray) -> bool:
+    """Whether ``X = X(K, L)`` solves the follower's equation to :func:`_stalled_residual_bound`'s floor."""
+    residual, scale = _follower_residual_and_scale(problem, X)
+    if residual <= STALLED_RESIDUAL_RTOL:
+        return True
+    A_cl = problem.A_L - problem.game.B1 @ K
+    M = problem.Qt + K.T @ problem.game.R1 @ K
+    return residual <= _stalled_residual_bound(A_cl, X, M, scale)
 
 
 def _refine_follower(
@@ -428,12 +463,13 @@ def _refine_follower(
         X, K_new, E_min = _hewer_step(problem, K) if first is None else first
         first = None
         step = float(np.linalg.norm(K_new - K)) / max(float(np.linalg.norm(K_new)), 1.0)
-        K = K_new
         if _settled(step, previous):
+            K = K_new
             break
-        if _stalled(step, previous) and _follower_residual(problem, X) <= STALLED_RESIDUAL_RTOL:
+        if _stalled(step, previous) and _follower_stalled_at_floor(problem, K, X):
+            K = K_new
             break  # the steps stopped shrinking at a solution to working precision
-        previous = step
+        K, previous = K_new, step
     else:
         raise NotStabilizingError(
             f"the follower's Riccati equation at this leader policy has no stabilizing solution: Hewer's "
@@ -501,12 +537,25 @@ def gare_residual(game: LQGame, X: np.ndarray) -> float:
 
 def _gare_residual(game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray) -> float:
     """:func:`gare_residual` on a game of the paper's form, with ``B`` and ``R`` of :func:`_stacked`."""
+    return _gare_residual_and_scale(game, B, R, X)[0]
+
+
+def _gare_residual_and_scale(
+    game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray
+) -> tuple[float, float]:
+    """:func:`_gare_residual` and its scale ``||Q|| + ||A'XA|| + ||X||``."""
     G = R + B.T @ X @ B
     BXA = B.T @ X @ game.A
     AXA = game.A.T @ X @ game.A
     res = AXA - X + game.Q - BXA.T @ np.linalg.solve(G, BXA)
-    scale = np.linalg.norm(game.Q) + np.linalg.norm(AXA) + np.linalg.norm(X)
-    return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny))
+    scale = float(np.linalg.norm(game.Q) + np.linalg.norm(AXA) + np.linalg.norm(X))
+    return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny)), scale
+
+
+def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, R: np.ndarray, A_cl, M, X) -> bool:
+    """Whether the Newton iterate ``X`` (of ``X = A_cl'XA_cl + M``) solves the GARE to its rounding floor."""
+    residual, scale = _gare_residual_and_scale(game, B, R, X)
+    return residual <= STALLED_RESIDUAL_RTOL or residual <= _stalled_residual_bound(A_cl, X, M, scale)
 
 
 def _pencil_distance_to_unit_circle(game: LQGame) -> float:
@@ -628,9 +677,8 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
         for _ in range(REFINE_MAX_STEPS):
             K, L = KL[:m1], KL[m1:]
             # the value equation's solve decides stability too (X is None unless the closed loop is Schur)
-            X, rho = try_value_lyapunov(
-                game.A - B @ KL, symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
-            )
+            A_cl, M = game.A - B @ KL, symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
+            X, rho = try_value_lyapunov(A_cl, M)
             if X is None:
                 raise _RefinementFailed(f"a refined closed loop has spectral radius {rho:.6g}")
             KL_new = gains(X)
@@ -639,7 +687,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
             if _settled(step, previous):
                 settled = True
                 break
-            if _stalled(step, previous) and _gare_residual(game, B, R, X) <= STALLED_RESIDUAL_RTOL:
+            if _stalled(step, previous) and _gare_stalled_at_floor(game, B, R, A_cl, M, X):
                 settled = True  # the steps stopped shrinking at a solution to working precision
                 break
             previous = step

@@ -12,12 +12,14 @@
   ``S1`` and the discount ``b`` as ``(sqrt(b) A, -sqrt(b) B1, Q, R1, s=S1)``), ``L* = 0``.
 """
 
+from pathlib import Path
+
 import numpy as np
 import scipy.linalg as sla
 from hypothesis import event, example, given
 from hypothesis import strategies as st
 
-from lqgame import LQGame, NotStabilizingError, assumption_report, random_game, solve, solve_gare
+from lqgame import LQGame, NotStabilizingError, assumption_report, load_game, random_game, solve, solve_gare
 from lqgame.linalg import EPS, is_stabilizable, solve_state_lyapunov
 from lqgame.strategies import admissible_starts, games
 
@@ -183,8 +185,13 @@ SCIPY_ILL_CONDITIONED = random_game(
     6384, 7, 1, 1, "a1-only", psd_q=False, near_boundary=True, indefinite_x=True, sigma="random"
 )
 
+# found by the thorough profile (seed 99858011): ||A_cl|| = 1.4e4 with a Schur closed loop; Newton's steps
+# wandered at 1e-5 and the game was called unsolvable (tests/unit/test_fast_kernels.py)
+NEWTON_WANDERS = load_game(Path(__file__).parents[1] / "unit" / "data" / "lqr_newton_wanders.json")
+
 
 @budget(80)
+@example(game=NEWTON_WANDERS)
 @example(game=SCIPY_NO_ROOT)
 @example(game=LQR_NOT_A_MINIMUM)
 @example(game=SCIPY_ILL_CONDITIONED)
@@ -260,4 +267,6 @@ def test_a_maximizer_without_influence_leaves_an_LQR_problem(game):
     # R1 + B1'XB1 > 0 and R2 - B2'X B2 = R2 > 0: a Nash equilibrium; an L-leader at L0 = 0 is already there
     assert rep.point == "nash"
     r = solve(lqr_game, leader="L", init="zero")
-    assert r.converged and r.iterations == 0 and _rel(r.K, K) < 1e-7
+    # its K is the follower's at L = 0, the same DARE, known as well as the conditioning allows (a fixed 1e-7
+    # failed on NEWTON_WANDERS, 5.8e-6 off scipy's K where tol = 1.5e-4)
+    assert r.converged and r.iterations == 0 and _rel(r.K, K) < 10 * tol

@@ -23,6 +23,8 @@ Each example fixes its seed (drawn with the game), so a failure replays exactly.
 30 s under the ``ci`` profile.
 """
 
+import copy
+
 import numpy as np
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
@@ -66,6 +68,44 @@ def _pair_distance(res, star) -> float:
     return _rel(np.hstack([res.K.ravel(), res.L.ravel()]), np.hstack([star.K.ravel(), star.L.ravel()]))
 
 
+def _replayable_oracle(game, rng, estimator, **options):
+    """An oracle and a function that builds it again, same states and directions, at another radius."""
+    sim_seed = rng.integers(2**32)
+    state = copy.deepcopy(rng)
+
+    def make(factor: float = 1.0) -> Oracle:
+        oracle = Oracle(Simulator(game, seed=sim_seed), copy.deepcopy(state), estimator=estimator, **options)
+        oracle.radius *= factor
+        return oracle
+
+    return make(), make
+
+
+def _assert_natural_gradients(make, K, L, eK, eL, models, allowed) -> None:
+    """The estimates ``eK``, ``eL`` within ``allowed`` of the model's, less the two-point smoothing bias.
+
+    The zeroth-order estimator's bias is ``O(r^2)`` and its constant is the cost's third derivative, which
+    grows without bound towards the stability boundary: on a 3-state draw with spectral radius 0.963 and
+    ``||N_K|| = 146`` (thorough profile, seed 993832118) the default radius missed by 5e-4 to 2e-3
+    relative, and by 5e-6 at a tenth of it. Where an estimate misses ``allowed``, the same rollouts' states
+    and directions at half the radius measure the bias, and Richardson's combination
+    ``(4 g(r/2) - g(r)) / 3``, which cancels it, must then be within ``allowed`` (truncation, sampling or a
+    wrong identity would not cancel).
+    """
+    estimates = {"K": eK, "L": eL}
+    for player in ("K", "L"):
+        error = np.linalg.norm(estimates[player].natural_gradient - models[player])
+        if error <= allowed[player]:
+            continue
+        assert estimates[player].radius > 0, (player, error)  # the q-function estimator has no bias
+        event("zeroth-order: a smoothing bias above 1e-4, cancelled by halving the radius")
+        full, half = make(1.0), make(0.5)
+        g_full = [full.estimate(K, L, p) for p in ("K", "L")][("K", "L").index(player)].natural_gradient
+        g_half = [half.estimate(K, L, p) for p in ("K", "L")][("K", "L").index(player)].natural_gradient
+        assert np.array_equal(g_full, estimates[player].natural_gradient)  # the replay is exact
+        assert np.linalg.norm((4 * g_half - g_full) / 3 - models[player]) <= allowed[player], (player, error)
+
+
 @budget(100)
 @given(game=SMALL_GAMES, estimator=st.sampled_from(ESTIMATORS), data=st.data())
 def test_estimates_agree_with_the_model(game, estimator, data):
@@ -82,13 +122,13 @@ def test_estimates_agree_with_the_model(game, estimator, data):
     A_cl = closed_loop(game, K, L)
     assume(max(abs(np.linalg.eigvals(A_cl))) < 0.97)
     X = value_matrix(game, K, L)
-    oracle = Oracle(Simulator(game, seed=rng.integers(2**32)), rng, estimator=estimator)
+    oracle, make = _replayable_oracle(game, rng, estimator)
     eK = oracle.estimate(K, L, "K")
     eL = oracle.estimate(K, L, "L")
     scale_U = np.linalg.norm(game.R1 @ K) + np.linalg.norm(game.B1.T @ X @ A_cl)
     scale_V = np.linalg.norm(game.R2 @ L) + np.linalg.norm(game.B2.T @ X @ A_cl)
-    assert np.linalg.norm(eK.natural_gradient - 2 * U_matrix(game, K, L, X)) <= 1e-4 * 2 * scale_U
-    assert np.linalg.norm(eL.natural_gradient - 2 * V_matrix(game, K, L, X)) <= 1e-4 * 2 * scale_V
+    models = {"K": 2 * U_matrix(game, K, L, X), "L": 2 * V_matrix(game, K, L, X)}
+    _assert_natural_gradients(make, K, L, eK, eL, models, {"K": 2e-4 * scale_U, "L": 2e-4 * scale_V})
     assert _rel(eK.E, game.R1 + game.B1.T @ X @ game.B1) <= 1e-6
     assert _rel(eL.O, O_matrix(game, X, "L")) <= 1e-6
     # the gradient is the natural gradient in the metric Y_hat of the same rollouts
@@ -213,15 +253,14 @@ def test_estimates_on_discounted_games_with_cross_terms_are_the_users_gradients(
     A_cl = closed_loop(game, K, L)  # the discounted closed loop sqrt(b) (A - B1 K - B2 L)
     assume(max(abs(np.linalg.eigvals(A_cl))) < 0.97)
     X, f = value_matrix(game, K, L), game.folded()
-    oracle = Oracle(
-        Simulator(game, seed=rng.integers(2**32)), rng, estimator=estimator, discount=game.discount
-    )
+    oracle, make = _replayable_oracle(game, rng, estimator, discount=game.discount)
     eK, eL = oracle.estimate(K, L, "K"), oracle.estimate(K, L, "L")
     NK, NL = lqgame.natural_gradients(game, K, L)
     scale_U = np.linalg.norm(f.R1 @ game.folded_policy("K", K)) + np.linalg.norm(f.B1.T @ X @ A_cl)
     scale_V = np.linalg.norm(f.R2 @ game.folded_policy("L", L)) + np.linalg.norm(f.B2.T @ X @ A_cl)
-    assert np.linalg.norm(eK.natural_gradient - NK) <= 1e-4 * 2 * scale_U
-    assert np.linalg.norm(eL.natural_gradient - NL) <= 1e-4 * 2 * scale_V
+    _assert_natural_gradients(
+        make, K, L, eK, eL, {"K": NK, "L": NL}, {"K": 2e-4 * scale_U, "L": 2e-4 * scale_V}
+    )
     assert _rel(eK.E, f.R1 + f.B1.T @ X @ f.B1) <= 1e-6
     assert _rel(eL.O, O_matrix(game, X, "L")) <= 1e-6
     assert eK.tail <= oracle.tail_tol and eK.discount == game.discount

@@ -246,15 +246,36 @@ def test_adaptive_is_ignored_by_the_exact_follower(case1):
     assert np.array_equal(a.X, b.X)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=lqgame.AssumptionError,
-    reason="open: Newton's steps wander between 1e-8 and 3e-5 (||X|| = 2e10, ||Y|| = 7e9) at residuals "
-    "of 4e-12 to 5e-11, above the stall rule's 1e3 eps, and the report says no stabilizing solution "
-    "exists, where scipy's has spectral radius 0.873 and relative residual 8e-8 (docs/findings.md)",
-)
 def test_gare_of_an_extremely_ill_conditioned_lqr_game():
-    """Found by the thorough profile (seed 99858011): a 7-state LQR game (B2 = 0) with ||A|| = 92."""
+    """Found by the thorough profile (seed 99858011): a 7-state LQR game (B2 = 0) with ||A|| = 92.
+
+    The closed loop is Schur with ||A_cl|| = 1.4e4, so the Stein equations of Newton's refinement sum
+    terms 2e5 times the GARE residual's scale; their steps wandered between 1e-6 and 3e-5 at residuals
+    of 1e-12 to 2e-10, and the game was called unsolvable. The stall rule's residual bound now scales
+    with those terms (``_stalled_residual_bound``). The equation is so ill-conditioned (||Y|| = 7e9)
+    that its solution is known only to about eps ||Y|| times 1e2: against a 60-digit Newton solution,
+    lqgame's X is 1.2e-4 off and scipy's 1.6e-7 (docs/findings.md).
+    """
     g = lqgame.load_game(Path(__file__).parent / "data" / "lqr_newton_wanders.json")
     sol = lqgame.solve_gare(g)
     assert sol.spectral_radius < 1 and sol.residual <= ric.RESIDUAL_RTOL
+    Y = la.solve_state_lyapunov(g.A - g.B1 @ sol.K, np.eye(g.n))
+    tol = 1e2 * la.EPS * np.linalg.norm(Y, 2)
+    assert 1e-5 < tol < 1e-3  # the conditioning the docstring describes
+    assert rel(sol.X, ric.scipy_dare(g.A, g.B1, g.Q, g.R1)) < tol
+    follower = ric.solve_follower_riccati(g, np.zeros((g.m2, g.n)))  # the same equation, B2 = 0
+    assert rel(follower.X, sol.X) < 3 * tol
+    A_cl = g.A - g.B1 @ sol.K
+    terms = la.term_magnitude(A_cl.T, sol.X, A_cl)
+    scale = np.linalg.norm(g.Q) + np.linalg.norm(g.A.T @ sol.X @ g.A) + np.linalg.norm(sol.X)
+    assert terms / scale > 1e5  # why the fixed bound of 1e3 eps could not be met
+
+
+def test_stalled_residual_bound_is_the_fixed_one_on_a_normal_closed_loop():
+    """A contraction with ||A_cl|| < 1 sums no more than the residual's scale: the bound stays 1e3 eps."""
+    A_cl = 0.5 * np.eye(3)
+    X = np.diag([1.0, 2.0, 3.0])
+    M = X - A_cl.T @ X @ A_cl
+    scale = np.linalg.norm(M) + np.linalg.norm(A_cl.T @ X @ A_cl) + np.linalg.norm(X)
+    assert ric._stalled_residual_bound(A_cl, X, M, scale) == ric.STALLED_RESIDUAL_RTOL
+    assert ric._stalled_residual_bound(1e3 * A_cl, X, M, scale) > 1e4 * ric.STALLED_RESIDUAL_RTOL
