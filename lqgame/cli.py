@@ -175,8 +175,8 @@ def _add_solve_options(p: argparse.ArgumentParser) -> None:
         "--init",
         choices=("zero", "auto"),
         default="zero",
-        help="initial leader policy: zero, or auto (an admissible start by homotopy, see docs/starts.md); "
-        "default zero",
+        help="initial leader policy: zero, or auto (an admissible start from the other leader's run "
+        "or by homotopy, see docs/starts.md); default zero",
     )
     p.add_argument(
         "--no-check",

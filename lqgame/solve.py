@@ -150,7 +150,7 @@ def solve(
         Maximum number of leader updates (default 10000).
     init : "zero", "auto" or array_like
         The leader's initial policy. ``"auto"`` searches an admissible start by
-        homotopy (:func:`lqgame.starts.auto_start`).
+        way of the other leader's run or by homotopy (:func:`lqgame.starts.auto_start`).
     check : bool
         If True (default), first compute the Assumption 1 report (one GARE
         solve) and refuse a leader whose side of the assumption fails, or a

@@ -13,12 +13,14 @@ stabilizing maximal solution with ``R2 - B2'X_0B2`` positive definite, ``O^K_0``
 definite, and ``X_0 >= X*``. :func:`admissibility` checks these with the tolerances the loop
 uses (:mod:`lqgame.assumption`).
 
-:func:`auto_start` finds an admissible start by homotopy through families of games
+:func:`auto_start` finds an admissible start first among the best responses that the other
+leader's run from zero computes (the ``"other-leader"`` path, where Assumption 1 admits the other
+leader and zero is an admissible start for it), then by homotopy through families of games
 ``G(t)``, ``0 < t <= 1``, with ``G(1)`` the game and discounted dynamics
 ``sqrt(t) A, sqrt(t) B1, sqrt(t) B2``: the ``"discount"`` path (:func:`discounted_game`) and,
 as the fallback, the ``"fixed-value"`` path (:func:`fixed_value_game`), whose state cost is
-re-tuned so that ``X*`` solves every stage's GARE. Each stage is solved by the loop
-(quasi-Newton leader, exact follower) from the previous stage's equilibrium. Why this works,
+re-tuned so that ``X*`` solves every stage's GARE. The stages are followed by quasi-Newton steps
+of the leader from the previous stage's policy. Why this works,
 what it cannot rescue and how often it rescues a start are on the documentation's page on
 starts (``docs/starts.md``).
 """
@@ -284,9 +286,12 @@ def fixed_value_game(game: LQGame, t: float, X_star: np.ndarray) -> LQGame:
     return LQGame(s * game.A, s * game.B1, s * game.B2, Q_t, game.R1, game.R2, game.Sigma)
 
 
-#: the homotopy paths :func:`auto_start` tries, in order
-PATHS = ("discount", "fixed-value")
+#: the paths :func:`auto_start` tries, in order: the other leader's run, then the two homotopies
+PATHS = ("other-leader", "discount", "fixed-value")
 
+
+#: after a failed check at ``t = 1`` the next stage covers this fraction of the remaining distance
+APPROACH = 0.5
 
 #: the last stage, solved on to its equilibrium when its policy is not admissible for the game, stops here:
 #: the loop's quasi-Newton leader converges quadratically, so a stage that has not converged in this many
@@ -418,7 +423,7 @@ def _anneal(
                 if start.admissible:
                     return state.policy, ""
                 why = f"at t=1 the last stage's policy is not admissible ({start.reason})"
-            dt = 0.5 * (1.0 - state.t)
+            dt = APPROACH * (1.0 - state.t)
         else:
             failure = state.advance(stage_game(state.t + dt), state.t + dt)
             if not failure:
@@ -437,6 +442,47 @@ def _anneal(
     return None, f"stopped at t={state.t:.6g} (step below {min_step:.3g}): {why}"
 
 
+class _Found(Exception):
+    """Raised by the other leader's callback at its first iterate that gives an admissible start."""
+
+
+def _other_leader(game: LQGame, leader: str, report: AssumptionReport, tol: float, trace) -> tuple:
+    """The ``"other-leader"`` path: the follower's best responses along the other leader's run.
+
+    When Assumption 1 admits the other leader and the zero policy is an admissible start for it (the
+    loop's start conditions decide), its run
+    (quasi-Newton leader, exact follower, from zero) converges to the GARE point, and the best response
+    it computes at each iterate (``L(K_j)`` when ``leader`` is ``"L"``) is a policy of ``leader`` that
+    nobody derived from the equilibrium. The first such policy that passes :func:`admissibility` is the
+    start. Returns ``(policy or None, why not)``, in the user's coordinates.
+    """
+    other = "K" if leader == "L" else "L"
+    if other not in report.leaders:
+        return None, f"needs the other leader ({other}), which Assumption 1 does not admit"
+    zero = np.zeros((game.m2, game.n) if other == "L" else (game.m1, game.n))
+
+    def check(it) -> None:
+        candidate, answer = (it.L, it.K) if leader == "L" else (it.K, it.L)
+        if trace is not None:
+            trace.append(("other-leader", float(it.index), 1))
+        # a probe (Hewer's iteration from the run's own policy of the other player, no direct solve): a
+        # candidate it misses is followed by a nearer one, while a direct solve that finds no solution costs
+        # several Schur factorizations
+        if _admissibility(game, leader, candidate, report, answer, direct=False).admissible:
+            raise _Found(np.array(candidate))
+
+    options = LoopOptions(
+        leader=other, update="quasi-newton", follower="exact", tol=tol, max_iter=STAGE_MAX_ITER
+    )
+    try:
+        run_loop(game, zero, options, report=report, callback=check)
+    except _Found as found:
+        return found.args[0], ""
+    except (AssumptionError, NotStabilizingError) as exc:  # its start conditions included
+        return None, f"needs the other leader ({other})'s run from zero, which failed ({exc})"
+    return None, f"found no admissible best response in the other leader ({other})'s run"
+
+
 def auto_start(
     game: LQGame,
     leader: str,
@@ -448,16 +494,16 @@ def auto_start(
     tol: float = 1e-10,
     trace: list | None = None,
 ) -> np.ndarray:
-    """An admissible start for ``leader`` by homotopy (``init="auto"``).
+    """An admissible start for ``leader`` (``init="auto"``), never built from the equilibrium.
 
-    Returns the zero policy when it is admissible. Otherwise follows the
-    ``"discount"`` path (the discounted games :func:`discounted_game`) and, if
-    that fails, the ``"fixed-value"`` path (:func:`fixed_value_game`), each from
-    ``t = 0`` (where the zero policy is the equilibrium) to ``t = 1``, solving every
-    stage with :func:`lqgame.solve` (quasi-newton leader, exact follower) from
-    the previous stage's equilibrium. The result is the last stage's
-    equilibrium policy, checked with :func:`admissibility` against the game's
-    report (the module docstring explains the method and why it works).
+    Returns the zero policy when it is admissible. Otherwise tries the paths in order:
+    ``"other-leader"``, the best responses ``leader``'s player computes along the other leader's
+    run from zero (quasi-Newton leader, exact follower; the first that passes :func:`admissibility`);
+    then the ``"discount"`` path (the discounted games :func:`discounted_game`) and the
+    ``"fixed-value"`` path (:func:`fixed_value_game`), each followed from ``t = 0`` (where the
+    zero policy is the equilibrium) to ``t = 1`` by quasi-Newton steps of the leader. The result
+    is checked with :func:`admissibility` against the game's report (``docs/starts.md`` explains
+    the method and why it works).
 
     Parameters
     ----------
@@ -466,16 +512,18 @@ def auto_start(
     report : AssumptionReport, optional
         The game's Assumption 1 report; computed when not given (the path needs
         the GARE of every stage anyway).
-    paths : sequence of {"discount", "fixed-value"}
+    paths : sequence of {"other-leader", "discount", "fixed-value"}
         The paths to try, in order.
     min_step : float
         Smallest stage increment ``dt`` before a path is given up.
     max_trials : int
         Most stages tried (accepted or not) per path.
     tol : float
-        Tolerance of each stage's solve.
+        Tolerance of each stage's solve and of the other leader's run.
     trace : list, optional
-        If given, each accepted stage is appended as ``(path, t, iterations)``.
+        If given, each accepted stage is appended as ``(path, t, iterations)``; on the
+        ``"other-leader"`` path each iterate of the other leader's run that was checked, as
+        ``("other-leader", j, 1)`` with ``j`` its index.
 
     Returns
     -------
@@ -521,13 +569,21 @@ def auto_start(
     if admissibility(game, leader, zero, report).admissible:
         return zero
     X_star = report.gare.X
-    std = game.folded()  # the paths run on the folded game; the start is returned in the user's coordinates
+    std = (
+        game.folded()
+    )  # the homotopies run on the folded game; the start is returned in the user's coordinates
     families = {
         "discount": lambda t: discounted_game(std, t),
         "fixed-value": lambda t: fixed_value_game(std, t, X_star),
     }
     failures = []
     for path in paths:
+        if path == "other-leader":
+            policy, why = _other_leader(game, leader, report, tol, trace)
+            if policy is not None:
+                return policy
+            failures.append(f"the {path!r} path {why}")
+            continue
         policy, why = _anneal(
             std,
             leader,

@@ -111,6 +111,41 @@ def _known_start_run(game, leader, rep):
     return solve(game, leader=leader, init=P)
 
 
+#: the homotopy paths alone (the other leader's run, tried first, is tested on its own)
+HOMOTOPIES = ("discount", "fixed-value")
+
+
+@pytest.mark.parametrize("name, leader", [("case1", "K"), ("case2", "K"), ("nash2", "L")])
+def test_auto_takes_the_other_leaders_best_responses_first(name, leader, request):
+    """The start is the best response computed at an iterate of the other leader's run from zero."""
+    game = request.getfixturevalue(name)
+    rep = assumption_report(game)
+    other = "K" if leader == "L" else "L"
+    assert not admissibility(game, leader, zeros(game, leader), rep).admissible and other in rep.leaders
+    trace = []
+    P = auto_start(game, leader, rep, trace=trace)
+    assert [p for p, _, _ in trace] == ["other-leader"] * len(trace)
+    j = int(trace[-1][1])
+    assert [t for _, t, _ in trace] == list(range(j + 1))  # every iterate up to the first that passes
+    run = solve(game, leader=other)
+    it = run.history[j]
+    assert (
+        rel(P, it.L if leader == "L" else it.K) < 1e-12
+    )  # that iterate's best response, not the equilibrium
+    assert admissibility(game, leader, P, rep).admissible
+    star = rep.gare.L if leader == "L" else rep.gare.K
+    assert rel(P, star) > 1e-3
+    auto = solve(game, leader=leader, init="auto")
+    assert auto.converged and rel(auto.X, rep.gare.X) < 1e-10
+
+
+def test_the_other_leader_path_needs_the_other_leader(upper_value):
+    rep = assumption_report(upper_value)
+    assert "L" not in rep.leaders
+    with pytest.raises(AssumptionError, match=r"the 'other-leader' path needs the other leader \(L\)"):
+        auto_start(upper_value, "K", rep, paths=("other-leader",))
+
+
 @pytest.mark.parametrize(
     "name, leader, path",
     [
@@ -126,10 +161,10 @@ def test_auto_rescues_and_lands_on_the_same_equilibrium(name, leader, path, requ
     rep = assumption_report(game)
     assert not admissibility(game, leader, zeros(game, leader), rep).admissible
     trace = []
-    P = auto_start(game, leader, rep, trace=trace)
+    P = auto_start(game, leader, rep, paths=HOMOTOPIES, trace=trace)
     assert trace and trace[-1][0] == path and all(0 < t < 1 for _, t, _ in trace)
     assert admissibility(game, leader, P, rep).admissible
-    auto = solve(game, leader=leader, init="auto")
+    auto = solve(game, leader=leader, init=P)
     assert auto.converged and np.array_equal(auto.history[0].L if leader == "L" else auto.history[0].K, P)
     known = _known_start_run(game, leader, rep)
     assert known.converged
@@ -176,13 +211,12 @@ def test_what_auto_cannot_rescue(upper_value, lower_value):
         solve(lower_value, leader="K", init="auto", check=False)
     # both paths stop where the maximizer's best response stops existing; a start beside K* works
     with pytest.raises(
-        AssumptionError, match="found no admissible start: the 'discount' path stopped at t="
+        AssumptionError, match="found no admissible start: the 'other-leader' path needs the other leader"
     ) as exc:
         auto_start(upper_value, "K")
-    assert "the 'fixed-value' path stopped at t=" in str(exc.value) and set(PATHS) == {
-        "discount",
-        "fixed-value",
-    }
+    assert "the 'discount' path stopped at t=" in str(exc.value)
+    assert "the 'fixed-value' path stopped at t=" in str(exc.value)
+    assert PATHS == ("other-leader", "discount", "fixed-value")
     assert _known_start_run(upper_value, "K", assumption_report(upper_value)).converged
 
 
