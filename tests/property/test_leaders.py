@@ -98,7 +98,9 @@ def _check_run(game, leader, result):
     """The per-iterate claims C3 (and its K mirror for C5) and the limit."""
     star = result.report.gare
     converged = _converged_or_slow(game, leader, result)
-    tol = _tol(game, star)
+    # both sides of each comparison carry the rounding the GARE's conditioning allows (thorough profile, seed
+    # 8984683: ||A|| = 250, an iterate 2.9e-8 above X* where _tol allows 2.4e-8 and that accuracy 2.7e-7)
+    tol = max(_tol(game, star), 2.0 * _gare_accuracy(game, star) * max(np.linalg.norm(star.X), 1.0))
     sign = 1.0 if leader == "L" else -1.0  # L leads: X increases to X*; K leads: X decreases to X*
     for prev, it in zip((None,) + result.history[:-1], result.history):
         assert it.spectral_radius < 1.0

@@ -129,6 +129,11 @@ def _reached(result, level: float) -> int:
 def test_scaling_all_costs(leader, update, c, data):
     game = data.draw(games("a1" if leader == "L" else "a2", max_n=dims(5)), label="game")
     P0 = data.draw(admissible_starts(game, leader), label="start")
+    check_scaling(game, leader, update, c, P0)
+
+
+def check_scaling(game: LQGame, leader: str, update: str, c: float, P0: np.ndarray) -> None:
+    """:func:`test_scaling_all_costs` on one game and start (the regression tests call it too)."""
     scaled = LQGame(
         game.A,
         game.B1,
@@ -146,7 +151,12 @@ def test_scaling_all_costs(leader, update, c, data):
     # ||A|| = 30, R1 = 0.06 I, both residuals 2e-16, the L's 1.2e-8 apart): fixed bounds or that accuracy
     acc = _gare_accuracy(game, s)
     assert _rel(ss.X, c * s.X) < max(1e-9, acc)
-    assert _rel(ss.K, s.K) < max(1e-8, 10 * acc) and _rel(ss.L, s.L) < max(1e-8, 10 * acc)
+    # the gains solve with G = R + B'X*B, which amplifies an error in X* by up to its condition number
+    # (thorough profile, seed 8984683: cond(G) = 4.1e4, the X's 7.8e-11 apart, the L's 1.2e-8)
+    f = game.folded()
+    G = sla.block_diag(f.R1, -f.R2) + np.hstack([f.B1, f.B2]).T @ s.X @ np.hstack([f.B1, f.B2])
+    gains = max(1e-8, 10 * acc * np.linalg.cond(G))
+    assert _rel(ss.K, s.K) < gains and _rel(ss.L, s.L) < gains
     assert assumption_report(scaled).point == assumption_report(game).point
     a = solve(game, leader=leader, update=update, init=P0, max_iter=MAX_ITER)
     b = solve(scaled, leader=leader, update=update, init=P0, max_iter=MAX_ITER)
@@ -155,9 +165,14 @@ def test_scaling_all_costs(leader, update, c, data):
     # the other 1.3e-10, 1.8e-10, 1.5e-10, 4.1e-11: 7 and 10 iterations)
     assert a.converged == b.converged and abs(_reached(a, 1e-8) - _reached(b, 1e-8)) <= 2 + a.iterations // 50
     for ia, ib in zip(a.history, b.history):
+        # the two runs' rounding differences add up, at most by a step's rounding per iteration of a
+        # non-expanding update (thorough profile, seed 8984683: over 1693 natural-gradient iterations with
+        # lambda_min(O*) = 3e-4, the L's 2.2e-8 apart near the end, each 3e-7 from L*, the residuals the same
+        # to two digits)
+        drift = 1e-8 * (1.0 + ia.index / 100.0)
         P, Ps = (ia.L, ib.L) if leader == "L" else (ia.K, ib.K)
-        assert np.linalg.norm(Ps - P) <= 1e-8 * max(np.linalg.norm(P), 1.0)
-        assert _rel(ib.X, c * ia.X) < 1e-8
+        assert np.linalg.norm(Ps - P) <= drift * max(np.linalg.norm(P), 1.0)
+        assert _rel(ib.X, c * ia.X) < drift
 
 
 # found by this property: with B2 = 0 the scalar DARE x = a^2 x + q - (abx)^2 / (r + b^2 x) has no real root,
