@@ -4,8 +4,8 @@ Each setting runs in a fresh process, as a user's program would (threads left sp
 would otherwise slow the next): ``threads=1`` and ``threads=2`` set ``OPENBLAS_NUM_THREADS`` and switch
 lqgame's own policy off (``LQGAME_BLAS_THREADS=off``); ``default`` sets neither, so the BLAS libraries
 start with their own thread count and lqgame's policy (:mod:`lqgame.threads`) applies. A child times
-``solve(game, check=False)`` and ``solve_gare(game)`` on ``random_game(0, n, 3, 2)`` for each size and
-prints the medians as JSON::
+``solve(game, check=False)`` and ``solve_gare(game)`` on ``random_game(0, n, 3, 2)`` for each size
+(rounds of :data:`BATCH` calls at the small sizes) and prints the medians per call as JSON::
 
     python -m tests.benchmarks.threads_study --child [sizes...]
 
@@ -28,6 +28,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 SIZES = (10, 50, 200, 400)
 ROUNDS = {10: 15, 50: 9, 200: 5, 400: 3}
+#: calls per timed round: a call at n = 10 takes about 0.3 ms, where one round of a single call varied by
+#: half between runs of the same setting
+BATCH = {10: 20, 50: 4}
 SETTINGS = {
     "threads=1": {"OPENBLAS_NUM_THREADS": "1", "LQGAME_BLAS_THREADS": "off"},
     "threads=2": {"OPENBLAS_NUM_THREADS": "2", "LQGAME_BLAS_THREADS": "off"},
@@ -50,11 +53,12 @@ def child(sizes=SIZES) -> dict:
             ("solve_gare", lambda g=game: lqgame.solve_gare(g)),
         ):
             fn()  # warm-up
-            ts = []
+            ts, batch = [], BATCH.get(n, 1)
             for _ in range(ROUNDS.get(n, 3)):
                 t0 = time.perf_counter()
-                fn()
-                ts.append(time.perf_counter() - t0)
+                for _ in range(batch):
+                    fn()
+                ts.append((time.perf_counter() - t0) / batch)
             out[f"{n}/{what}"] = float(np.median(ts))
     return {"times": out, "policy": lqgame.threads.describe()}
 
