@@ -161,6 +161,22 @@ def test_report_and_auto_start_with_a_discount():
     assert r.converged and rel(r.X, rep.gare.X) < 1e-8
 
 
+@pytest.mark.parametrize("seed, leader", [(8, "K"), (15, "L")])
+def test_auto_start_from_the_other_leader_in_the_users_coordinates(seed, leader):
+    """The other leader's best responses are the user's policies: the start is one of its run's iterates."""
+    game, _ = _cross_game(seed, n=3, m1=1, m2=2, beta=0.8)
+    rep = lqgame.assumption_report(game)
+    shape = (game.m2 if leader == "L" else game.m1, game.n)
+    assert not lqgame.admissibility(game, leader, np.zeros(shape), rep).admissible
+    trace = []
+    P = lqgame.auto_start(game, leader, rep, trace=trace)
+    assert {p for p, _, _ in trace} == {"other-leader"} and len(trace) >= 2  # not the first iterate's
+    it = lqgame.solve(game, leader="K" if leader == "L" else "L").history[int(trace[-1][1])]
+    assert rel(P, it.L if leader == "L" else it.K) < 1e-12
+    r = lqgame.solve(game, leader=leader, init=P)
+    assert r.converged and rel(r.X, rep.gare.X) < 1e-8
+
+
 @pytest.mark.parametrize("beta", [0.0, -0.5, 1.5, float("nan"), True, "0.9"])
 def test_a_discount_outside_the_unit_interval_is_refused(beta):
     with pytest.raises(InvalidGameError, match=r"discount: expected a number in \(0, 1\]"):
