@@ -13,8 +13,9 @@ import one. :func:`install` takes a limiter, ``limiter(k)`` returning a context 
 every BLAS library to ``k`` threads; ``import lqgame`` installs threadpoolctl's when threadpoolctl is
 installed (imported on the first limit). Without a limiter nothing is limited.
 
-The policy: ``"auto"`` (the default) one thread (:data:`AUTO_THREADS`) up to ``n = 400``
-(:data:`AUTO_MAX_N`, the largest size measured) and the BLAS libraries' own setting above; a positive
+The policy: ``"auto"`` (the default) one thread (:data:`AUTO_THREADS`) from ``n = 64``
+(:data:`AUTO_MIN_N`) up to ``n = 400`` (:data:`AUTO_MAX_N`, the largest size measured) and the BLAS
+libraries' own setting outside that range; a positive
 integer, that many threads at every size; None (or the environment variable
 ``LQGAME_BLAS_THREADS=off``), leave the BLAS libraries alone. ``LQGAME_BLAS_THREADS`` may also be
 ``auto`` or an integer; :func:`set_blas_threads` overrides it.
@@ -33,7 +34,10 @@ __all__ = ["AUTO_THREADS", "blas_threads", "describe", "install", "set_blas_thre
 
 #: the thread count of the ``"auto"`` policy ...
 AUTO_THREADS = 1
-#: ... up to this state dimension (the largest measured); above it the BLAS libraries are left alone
+#: ... from this state dimension (below it OpenBLAS runs a product on one thread anyway, and on an idle
+#: machine changing the count and restoring it made a call at n = 10 take twice as long) ...
+AUTO_MIN_N = 64
+#: ... up to this one (the largest measured); above it the BLAS libraries are left alone
 AUTO_MAX_N = 400
 
 _limiter: Callable | None = None
@@ -77,7 +81,7 @@ def threads_for(n: int) -> int | None:
     if _policy is None:
         return None
     if _policy == "auto":
-        return AUTO_THREADS if n <= AUTO_MAX_N else None
+        return AUTO_THREADS if AUTO_MIN_N <= n <= AUTO_MAX_N else None
     return _policy
 
 
@@ -106,7 +110,7 @@ def describe() -> str:
     policy = (
         "off"
         if _policy is None
-        else f"auto ({AUTO_THREADS} thread up to n = {AUTO_MAX_N})"
+        else f"auto ({AUTO_THREADS} thread for n = {AUTO_MIN_N} to {AUTO_MAX_N})"
         if _policy == "auto"
         else f"{_policy} threads"
     )

@@ -22,8 +22,10 @@ def policy():
 
 def test_the_policy_by_size_and_its_settings(policy):
     threads.set_blas_threads("auto")
-    assert threads.threads_for(10) == threads.threads_for(threads.AUTO_MAX_N) == threads.AUTO_THREADS == 1
-    assert threads.threads_for(threads.AUTO_MAX_N + 1) is None  # beyond the sizes measured: left alone
+    lo, hi = threads.AUTO_MIN_N, threads.AUTO_MAX_N
+    assert threads.threads_for(lo) == threads.threads_for(hi) == threads.AUTO_THREADS == 1
+    assert threads.threads_for(hi + 1) is None  # beyond the sizes measured: left alone
+    assert threads.threads_for(lo - 1) is None and threads.threads_for(10) is None  # one thread anyway
     threads.set_blas_threads(3)
     assert threads.threads_for(10) == threads.threads_for(5000) == 3
     for off in (None, "off", "OFF"):
@@ -49,19 +51,21 @@ def test_the_limit_holds_in_the_outermost_block_only(policy):
 
     threads.install(limiter)
     threads.set_blas_threads("auto")
-    with threads.blas_threads(50):
-        with threads.blas_threads(50):
+    with threads.blas_threads(100):
+        with threads.blas_threads(100):
             pass
     assert calls == [("enter", 1), ("exit", 1)]
     calls.clear()
     with threads.blas_threads(10_000):  # beyond AUTO_MAX_N: no limit
+        pass
+    with threads.blas_threads(10):  # below AUTO_MIN_N: no limit
         pass
     threads.set_blas_threads(None)
     with threads.blas_threads(10):
         pass
     assert calls == []
     threads.set_blas_threads("auto")
-    with pytest.raises(RuntimeError), threads.blas_threads(10):
+    with pytest.raises(RuntimeError), threads.blas_threads(100):
         raise RuntimeError("the block's error passes, the limit is lifted")
     assert calls == [("enter", 1), ("exit", 1)] and threads._local.depth == 0
 
@@ -70,7 +74,7 @@ def test_solve_runs_with_one_blas_thread_and_restores_the_count(policy):
     threadpoolctl = pytest.importorskip("threadpoolctl")
     assert threads._limiter is not None  # import lqgame installed threadpoolctl's
     threads.set_blas_threads("auto")
-    game = lqgame.random_game(0, 10, 3, 2, assumption="nash")  # the benchmarks' game; L_0 = 0 admissible
+    game = lqgame.random_game(1, 64, 3, 2, assumption="nash")  # n = AUTO_MIN_N; L_0 = 0 admissible
     seen = []
 
     def callback(it):
