@@ -10,8 +10,9 @@ start with their own thread count and lqgame's policy (:mod:`lqgame.threads`) ap
     python -m tests.benchmarks.threads_study --child [sizes...]
 
 :func:`study` runs the children for both scenarios (``alone``: the machine as it is; ``competing``:
-beside one more process that keeps a core busy), the settings in turn, twice, and keeps each setting's
-median over the two passes. ``tests/benchmarks/test_threads.py`` runs it for ``make bench``.
+beside one more process that keeps a core busy), the settings in turn (in a rotated order each pass),
+:data:`PASSES` times, and keeps each setting's median over the passes.
+``tests/benchmarks/test_threads.py`` runs it for ``make bench``.
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ SETTINGS = {
     "threads=2": {"OPENBLAS_NUM_THREADS": "2", "LQGAME_BLAS_THREADS": "off"},
     "default": {},
 }
-PASSES = 2
+#: passes over the settings, each in a rotated order; with two, one slow pass of a child (seen at n = 10 for
+#: settings that run the same code) decided a median
+PASSES = 5
 
 
 def child(sizes=SIZES) -> dict:
@@ -97,8 +100,9 @@ def study(sizes=SIZES) -> dict:
         busy = _busy() if scenario == "competing" else None
         try:
             runs = {name: [] for name in SETTINGS}
-            for _ in range(PASSES):
-                for name in SETTINGS:
+            names = list(SETTINGS)
+            for p in range(PASSES):
+                for name in names[p % len(names) :] + names[: p % len(names)]:
                     out = _run_child(name, sizes)
                     runs[name].append(out["times"])
                     policy = out["policy"] if name == "default" else policy
