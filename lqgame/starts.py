@@ -494,7 +494,7 @@ def auto_start(
     tol: float = 1e-10,
     trace: list | None = None,
 ) -> np.ndarray:
-    """An admissible start for ``leader`` (``init="auto"``), never built from the equilibrium.
+    """An admissible start for ``leader`` (``init="auto"``).
 
     Returns the zero policy when it is admissible. Otherwise tries the paths in order:
     ``"other-leader"``, the best responses ``leader``'s player computes along the other leader's

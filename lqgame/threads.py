@@ -34,8 +34,8 @@ __all__ = ["AUTO_THREADS", "blas_threads", "describe", "install", "set_blas_thre
 
 #: the thread count of the ``"auto"`` policy ...
 AUTO_THREADS = 1
-#: ... from this state dimension (below it OpenBLAS runs a product on one thread anyway, and on an idle
-#: machine changing the count and restoring it made a call at n = 10 take twice as long) ...
+#: ... from this state dimension (below it OpenBLAS runs a product on one thread anyway, so a limit would
+#: only add the cost of switching; the measurements are on the documentation's performance page) ...
 AUTO_MIN_N = 64
 #: ... up to this one (the largest measured); above it the BLAS libraries are left alone
 AUTO_MAX_N = 400
