@@ -20,7 +20,7 @@ from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 from lqgame import LQGame, NotStabilizingError, assumption_report, load_game, random_game, solve, solve_gare
-from lqgame.linalg import EPS, is_stabilizable, solve_state_lyapunov
+from lqgame.linalg import EPS, is_stabilizable, solve_state_lyapunov, term_magnitude
 from lqgame.strategies import admissible_starts, games
 
 from .conftest import MAX_N, budget, dims
@@ -204,8 +204,15 @@ SCIPY_ILL_CONDITIONED = random_game(
 # wandered at 1e-5 and the game was called unsolvable (tests/unit/test_fast_kernels.py)
 NEWTON_WANDERS = load_game(Path(__file__).parents[1] / "unit" / "data" / "lqr_newton_wanders.json")
 
+# found by the thorough profile (seed 3227502965): ||A|| = 329, ||A_K|| = 319 (Schur); scipy's
+# residual was 1.9e-8 of ||X|| + ||Q||, above 1e-8, where its X is 1.9e-8 from a 60-digit solution (lqgame's
+# 7e-11): a residual is judged against the terms it sums, |A_K|'|X||A_K| (8.5e4 times ||X|| + ||Q|| here,
+# and scipy's residual 2.2e-13 of them)
+SCIPY_LARGE_TERMS = load_game(Path(__file__).parent / "data" / "lqr_scipy_residual_game.json")
+
 
 @budget(80)
+@example(game=SCIPY_LARGE_TERMS)
 @example(game=NEWTON_WANDERS)
 @example(game=SCIPY_NO_ROOT)
 @example(game=LQR_NOT_A_MINIMUM)
@@ -250,7 +257,8 @@ def test_a_maximizer_without_influence_leaves_an_LQR_problem(game):
         ):  # scipy's closed loop too near the circle for a Stein solve (seed 3467837891)
             conditioning = np.inf
         allowed = max(1e-8, EPS * conditioning)
-        ok = schur and residual <= allowed * (np.linalg.norm(X) + np.linalg.norm(game.Q) + 1.0)
+        terms = term_magnitude(A_K.T, X, A_K) if schur else np.linalg.norm(X)  # what the residual sums
+        ok = schur and residual <= allowed * (terms + np.linalg.norm(stage) + np.linalg.norm(X) + 1.0)
     except (np.linalg.LinAlgError, ValueError):
         ok = False
     rep = assumption_report(lqr_game)
