@@ -151,6 +151,12 @@ def _derivative(fun, P, E, order, h0, noise=None):
 def test_hessian_of_the_leader_value_function(leader, data):
     """ERRATA 16: d^2 g(L*)[E, E] = -2 <O* E, E Y*> (L leads); d^2 h(K*)[E, E] = 2 <O^K* E, E Y*> (K)."""
     game = data.draw(games("a1" if leader == "L" else "a2", max_n=dims(6)), label="game")
+    check_hessian(game, leader, _rng(data))
+
+
+def check_hessian(game, leader: str, rng, discard=assume) -> None:
+    """:func:`test_hessian_of_the_leader_value_function` on one game (the regression tests call it too, with
+    a ``discard`` that does nothing, since hypothesis' ``assume`` belongs inside a property)."""
     star = assumption_report(game).gare
     H = hessian_value_function(game, star.X, star.Y, leader)
     w = np.linalg.eigvalsh(H)
@@ -164,7 +170,6 @@ def test_hessian_of_the_leader_value_function(leader, data):
     def value(P):  # g(L) = f(K(L), L); h(K) = f(K, L(K)) = -(the mirrored game's g)
         return sign * float(np.sum(solve_follower_riccati(work, P).X * game.Sigma))
 
-    rng = _rng(data)
     # the first step: small against the policy and against the length over which the curvature changes g
     f_scale = abs(star.value) + np.linalg.norm(star.X) * np.trace(game.Sigma)
     h0 = min(1e-2 * (1.0 + np.linalg.norm(P_star)), 0.1 * np.sqrt(f_scale / np.abs(w).max()))
@@ -184,7 +189,7 @@ def test_hessian_of_the_leader_value_function(leader, data):
         # noise below h = 1e-4 (the formula still agreed to 0.1 %, within the bound)
         if not err <= 1e-2 * np.abs(w).max():
             event("Hessian: finite differences cannot resolve the curvature here; discarded")
-        assume(err <= 1e-2 * np.abs(w).max())
+        discard(err <= 1e-2 * np.abs(w).max())
 
 
 @budget(100)

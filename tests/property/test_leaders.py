@@ -282,8 +282,10 @@ def test_quasi_newton_converges_quadratically_on_its_last_steps(leader, data):
     game = data.draw(games(ASSUMPTION[leader], max_n=dims(5)), label="game")
     result = _run(game, leader, "quasi-newton", data, tol=1e-12, max_iter=40)
     if not result.converged:
+        # max_iter, or the loop's floor detector: no progress for ten iterations, the policy only jittering
+        # (thorough profile, seed 3961549032: a K-leader run stopped at 1.71e-12 > 1e-12 that way)
         event("quasi-newton: residual floor above 1e-12")
-        assert result.reason.startswith("max_iter"), result.reason
+        assert result.reason.startswith("max_iter") or "stopped decreasing" in result.reason, result.reason
     reached = [it.index for it in result.history if it.residual <= 1e-10]
     if reached:
         assert reached[0] <= 30

@@ -7,10 +7,12 @@ corrected tolerance) and saved with :func:`lqgame.save_game`; the start is the o
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import lqgame
 from lqgame import solve
 
+from .test_calculus import check_hessian
 from .test_leaders import MAX_ITER, _check_run, _min_eig, _tol
 from .test_metamorphic import check_scaling
 
@@ -51,3 +53,16 @@ def test_scaling_with_an_ill_conditioned_gain_equation():
     L, Ls = lqgame.solve_gare(game).L, lqgame.solve_gare(scaled).L
     assert np.linalg.norm(Ls - L) > 1e-8 * np.linalg.norm(L)  # the old fixed bound fails
     check_scaling(game, "L", "natural-gradient", 1e-3, np.zeros((game.m2, game.n)))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="open: the difference quotients' error estimate (5e-8) is below their actual error (2.4e-6, "
+    "against a formula whose inputs are accurate to 3e-11) on this 2-state K-leader game with ||A|| = 90 "
+    "and Q entries to -2362 (docs/findings.md)",
+)
+def test_hessian_where_the_difference_quotients_underestimate_their_error():
+    """Thorough profile, seed 3961549032: the second difference 0.8012461, the formula 0.8012485."""
+    game = lqgame.load_game(DATA / "hessian_fd_game.json")
+    check_hessian(game, "K", np.random.default_rng(28651), discard=lambda ok: None)
