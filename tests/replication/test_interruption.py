@@ -57,6 +57,21 @@ def _claim_files(figure_id: str) -> list[str]:
     ]
 
 
+@pytest.fixture(autouse=True)
+def default_ctrl_c():
+    """Ctrl-C as a terminal gives it, for the test: a shell that starts the tests in the background
+    (``nohup make test &``) ignores SIGINT, the test process inherits that, and these tests are about
+    the default handler (seen: two of them failed so, in a run started that way)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def _default_sigint_in_child() -> None:
+    """The pipeline's processes get the default SIGINT disposition, whatever the test's shell ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.fixture
 def seeded(quick_run, tmp_path):
     """``DIR`` holding a complete earlier quick run, and the ``stat`` and bytes of each of its files."""
@@ -79,7 +94,15 @@ def _interrupt(out: Path, sig: int, line: str, pause: str | None = None) -> tupl
     if pause:
         env[PAUSE_ENV] = pause
     cmd = [sys.executable, "-m", "replication", "--quick", "--out", str(out)]
-    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        cmd,
+        cwd=REPO,
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=_default_sigint_in_child,
+    )
     watchdog = threading.Timer(300, os.killpg, (proc.pid, signal.SIGKILL))
     watchdog.start()
     seen = []
