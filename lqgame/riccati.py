@@ -268,7 +268,7 @@ def solve_follower_riccati(
     iteration from its gain. Either way the iteration runs until the gain stops changing (relative
     ``1e-9``, which Newton turns into rounding level, or steps that stop shrinking at a relative residual
     at its rounding floor on an ill-conditioned equation, :func:`_stalled` and
-    :func:`_stalled_residual_bound`; at most 60 steps).
+    :func:`_solved_to_floor`; at most 60 steps).
     Hewer's iteration converges to the maximal solution from any stabilizing gain, so it also repairs
     an inaccurate direct solve; the result is accepted only if the refinement settled, the returned
     gain is stabilizing and the relative residual is below ``1e-8``. ``X`` is exactly the value of the
@@ -403,14 +403,20 @@ def _stalled(step: float, previous: float | None) -> bool:
     """Whether a Newton step failed to halve the last one (quadratic convergence would have).
 
     Newton's steps stall where rounding, magnified by the equation's conditioning, is as large as the
-    step (on the most ill-conditioned equations found, steps of 1e-5); the refinements then stop if the
-    residual is at its rounding floor (:func:`_stalled_residual_bound`). A fixed :data:`REFINE_RTOL`
-    alone is met there only by chance, while an equation with no real solution, whose iterates also
-    wander, keeps a residual far above the floor (the cases: ``docs/findings.md``). Steps that fail to
-    halve far from the solution (linear convergence) are not at the floor either, so the size of the
-    step is not part of the test.
+    step; the refinements then stop if the residual is at its rounding floor (:func:`_solved_to_floor`).
+    A fixed :data:`REFINE_RTOL` alone is met there only by chance, while an equation with no real
+    solution, whose iterates also wander, keeps a residual far above the floor (the cases:
+    ``docs/findings.md``). Steps that fail to halve far from the solution (linear convergence) are not
+    at the floor either, so the size of the step is not part of the test.
     """
     return previous is not None and 2.0 * step > previous
+
+
+def _solved_to_floor(residual: float, scale: float, A_cl: np.ndarray, X: np.ndarray, M: np.ndarray) -> bool:
+    """Whether a relative ``residual`` (of the given ``scale``) at the Newton iterate ``X`` of
+    ``X = A_cl' X A_cl + M`` is at the rounding floor: :data:`STALLED_RESIDUAL_RTOL`, or the larger
+    :func:`_stalled_residual_bound` (computed only when needed: two products of absolute values)."""
+    return residual <= STALLED_RESIDUAL_RTOL or residual <= _stalled_residual_bound(A_cl, X, M, scale)
 
 
 def _stalled_residual_bound(A_cl: np.ndarray, X: np.ndarray, M: np.ndarray, scale: float) -> float:
@@ -441,13 +447,10 @@ def _follower_residual(problem: _FollowerProblem, X: np.ndarray) -> float:
 
 
 def _follower_stalled_at_floor(problem: _FollowerProblem, K: np.ndarray, X: np.ndarray) -> bool:
-    """Whether ``X = X(K, L)`` solves the follower's equation to :func:`_stalled_residual_bound`'s floor."""
+    """Whether ``X = X(K, L)`` solves the follower's equation to its floor (:func:`_solved_to_floor`)."""
     residual, scale = _follower_residual_and_scale(problem, X)
-    if residual <= STALLED_RESIDUAL_RTOL:
-        return True
     A_cl = problem.A_L - problem.game.B1 @ K
-    M = problem.Qt + K.T @ problem.game.R1 @ K
-    return residual <= _stalled_residual_bound(A_cl, X, M, scale)
+    return _solved_to_floor(residual, scale, A_cl, X, problem.Qt + K.T @ problem.game.R1 @ K)
 
 
 def _refine_follower(
@@ -463,13 +466,12 @@ def _refine_follower(
         X, K_new, E_min = _hewer_step(problem, K) if first is None else first
         first = None
         step = float(np.linalg.norm(K_new - K)) / max(float(np.linalg.norm(K_new)), 1.0)
+        K_used, K = K, K_new  # X is the value of K_used
         if _settled(step, previous):
-            K = K_new
             break
-        if _stalled(step, previous) and _follower_stalled_at_floor(problem, K, X):
-            K = K_new
+        if _stalled(step, previous) and _follower_stalled_at_floor(problem, K_used, X):
             break  # the steps stopped shrinking at a solution to working precision
-        K, previous = K_new, step
+        previous = step
     else:
         raise NotStabilizingError(
             f"the follower's Riccati equation at this leader policy has no stabilizing solution: Hewer's "
@@ -554,8 +556,7 @@ def _gare_residual_and_scale(
 
 def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, R: np.ndarray, A_cl, M, X) -> bool:
     """Whether the Newton iterate ``X`` (of ``X = A_cl'XA_cl + M``) solves the GARE to its rounding floor."""
-    residual, scale = _gare_residual_and_scale(game, B, R, X)
-    return residual <= STALLED_RESIDUAL_RTOL or residual <= _stalled_residual_bound(A_cl, X, M, scale)
+    return _solved_to_floor(*_gare_residual_and_scale(game, B, R, X), A_cl, X, M)
 
 
 def _pencil_distance_to_unit_circle(game: LQGame) -> float:

@@ -569,33 +569,24 @@ def auto_start(
     if admissibility(game, leader, zero, report).admissible:
         return zero
     X_star = report.gare.X
-    std = (
-        game.folded()
-    )  # the homotopies run on the folded game; the start is returned in the user's coordinates
+    std = game.folded()  # the homotopies run on the folded game
     families = {
         "discount": lambda t: discounted_game(std, t),
         "fixed-value": lambda t: fixed_value_game(std, t, X_star),
     }
+
+    def follow(path: str) -> tuple[np.ndarray | None, str]:
+        """The path's start in the user's coordinates, or None and why not."""
+        if path == "other-leader":
+            return _other_leader(game, leader, report, tol, trace)
+        options = dict(min_step=min_step, max_trials=max_trials, tol=tol, trace=trace, path=path)
+        policy, why = _anneal(std, leader, report, families[path], **options)
+        return (None if policy is None else game.user_policy(leader, policy)), why
+
     failures = []
     for path in paths:
-        if path == "other-leader":
-            policy, why = _other_leader(game, leader, report, tol, trace)
-            if policy is not None:
-                return policy
-            failures.append(f"the {path!r} path {why}")
-            continue
-        policy, why = _anneal(
-            std,
-            leader,
-            report,
-            families[path],
-            min_step=min_step,
-            max_trials=max_trials,
-            tol=tol,
-            trace=trace,
-            path=path,
-        )
+        policy, why = follow(path)
         if policy is not None:
-            return game.user_policy(leader, policy)
+            return policy
         failures.append(f"the {path!r} path {why}")
     raise AssumptionError("init='auto' found no admissible start: " + "; ".join(failures))
