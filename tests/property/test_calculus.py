@@ -12,6 +12,8 @@
 - Comparison Lemmas 1 and 2 hold as identities.
 """
 
+import math
+
 import numpy as np
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
@@ -110,23 +112,58 @@ def _richardson(fun, P, E, h, order, f0):
     return (4.0 * diff(h / 2) - diff(h)) / 3.0
 
 
+# How much the Richardson combination at outer step h amplifies independent errors of size sigma in the
+# values it combines, times h^order: the 2-norm of its stencil's weights (first order: f(+-h/2) weigh
+# 4/3, f(+-h) 1/6; second order: f(+-h/2) 16/3, f(+-h) -1/3, f(0) -10)
+_AMPLIFICATION = {
+    1: float(np.sqrt(2 * (4 / 3) ** 2 + 2 * (1 / 6) ** 2)),
+    2: float(np.sqrt(2 * (16 / 3) ** 2 + 2 / 9 + 100)),
+}
+
+
+def _measured_noise(fun, P, E, f0, spacing):
+    """The rounding noise of ``t -> fun(P + t E)`` near 0, measured (absolute).
+
+    On nine points ``spacing`` apart a smooth function's sixth differences vanish, while
+    independent errors of size sigma give sixth differences of size ``sqrt(924) sigma``
+    (924 = the sum of the squared binomial weights); the largest of the three windows over
+    ``sqrt(924)`` is the estimate. Returns 0 when a point leaves the function's domain.
+    """
+    from lqgame import NotStabilizingError
+
+    try:
+        v = np.array([f0 if i == 0 else fun(P + i * spacing * E) for i in range(-4, 5)])
+    except NotStabilizingError:
+        return 0.0
+    weights = np.array([(-1.0) ** k * math.comb(6, k) for k in range(7)])
+    return max(abs(weights @ v[j : j + 7]) for j in range(3)) / np.sqrt(924.0)
+
+
 def _derivative(fun, P, E, order, h0, noise=None):
     """First or second directional derivative by Richardson extrapolation with an adaptive step.
 
-    Returns ``(estimate, error)``. Estimates at the steps h0, h0/4, h0/16, ... (a step
-    whose points leave the function's domain, ``NotStabilizingError``, is skipped),
-    down to the step where rounding, about ``1e3 eps |f| / h^order``, would exceed 1e-4 of
-    ``|f| / h0^order``; returned: the estimate with the smallest error bound, its disagreement
-    with its predecessor plus ``0.1 noise |f| / h^order`` (``noise`` the relative accuracy of
-    ``fun``, ``1e3 eps`` unless given; truncation error falls and rounding error
-    rises as the step shrinks; the bound is smallest where they cross), and that bound. The
-    games differ in scale by orders of magnitude, so no fixed step fits them all.
+    Returns ``(estimate, error)``. Estimates ``e_j`` at the steps ``h_j = h0 / 4^j`` (a step
+    whose points leave the function's domain, ``NotStabilizingError``, is skipped), down to
+    the step where rounding, about ``1e3 eps |f| / h^order``, would exceed 1e-4 of
+    ``|f| / h0^order``. The error bound of ``e_j`` (j >= 1) is
+
+        |e_j - e_{j-1}| + |e_{j-1} - e_{j-2}| / 16 + 3 a sigma / h_j^order,
+
+    the first term its truncation (bounded by its predecessor's), the second what that
+    predecessor's own truncation can hide when the two agree by chance (the third step; the
+    truncation falls by 256 per step once the steps are small), the third its rounding: the
+    noise ``sigma`` of ``fun`` (the larger of ``noise |f|``, ``noise`` its relative accuracy,
+    ``1e3 eps`` unless given, and the noise measured by :func:`_measured_noise`), amplified by
+    the stencil (``a``, :data:`_AMPLIFICATION`), three standard deviations. Returned: the
+    estimate with the smallest bound, and that bound. The games differ in scale by orders of
+    magnitude, so no fixed step fits them all.
     """
     from lqgame import NotStabilizingError
 
     f0 = fun(P)
     eps = np.finfo(float).eps
     noise = 1e3 * eps if noise is None else noise
+    sigma = max(noise * abs(f0), _measured_noise(fun, P, E, f0, 1e-6 * h0))
     h, estimates = h0, []
     # the steps as for a function accurate to 1e3 eps (a larger noise would stop the steps before the
     # truncation error is small); the noise enters the error bounds below
@@ -137,13 +174,15 @@ def _derivative(fun, P, E, order, h0, noise=None):
             estimates.clear()  # only contiguous estimates inside the domain are compared
         h /= 4.0
     assert len(estimates) >= 2, "the finite differences never stayed inside the stabilizing set"
-    # error bound of each estimate: its disagreement with the previous one plus its rounding bound
-    # (the rounding term keeps a chance agreement of two rounding-dominated estimates from winning)
+    e = [est for est, _ in estimates]
     bounds = [
-        abs(b[0] - a[0]) + 0.1 * noise * abs(f0) / b[1] ** order for a, b in zip(estimates, estimates[1:])
+        abs(e[j] - e[j - 1])
+        + (abs(e[j - 1] - e[j - 2]) / 16.0 if j >= 2 else 0.0)
+        + 3.0 * _AMPLIFICATION[order] * sigma / estimates[j][1] ** order
+        for j in range(1, len(e))
     ]
     k = int(np.argmin(bounds))
-    return estimates[k + 1][0], bounds[k]
+    return e[k + 1], bounds[k]
 
 
 @budget(80)

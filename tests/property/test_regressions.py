@@ -7,12 +7,11 @@ corrected tolerance) and saved with :func:`lqgame.save_game`; the start is the o
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import lqgame
 from lqgame import solve
 
-from .test_calculus import check_hessian
+from .test_calculus import _derivative, _unit, check_hessian
 from .test_leaders import MAX_ITER, _check_run, _min_eig, _tol
 from .test_metamorphic import check_scaling
 
@@ -55,14 +54,26 @@ def test_scaling_with_an_ill_conditioned_gain_equation():
     check_scaling(game, "L", "natural-gradient", 1e-3, np.zeros((game.m2, game.n)))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="open: the difference quotients' error estimate (5e-8) is below their actual error (2.4e-6, "
-    "against a formula whose inputs are accurate to 3e-11) on this 2-state K-leader game with ||A|| = 90 "
-    "and Q entries to -2362 (docs/findings.md)",
-)
-def test_hessian_where_the_difference_quotients_underestimate_their_error():
-    """Thorough profile, seed 3961549032: the second difference 0.8012461, the formula 0.8012485."""
+def test_hessian_where_two_difference_quotients_agree_by_chance():
+    """Thorough profile, seed 3961549032: the second difference 0.8012461, the formula 0.8012485.
+
+    The Richardson estimates at steps 3.9e-3 and 9.8e-4 agreed to 4e-11 while both were 2.4e-6 off, the
+    first by truncation, the second by rounding (noise 2e-13 in g, amplified 12.5/h^2 by the stencil); the
+    old bound, their disagreement plus a tenth of the noise over h^2, said 5e-8. The bound now adds the
+    stencil's amplification and the step before's disagreement, and must cover the actual error.
+    """
     game = lqgame.load_game(DATA / "hessian_fd_game.json")
     check_hessian(game, "K", np.random.default_rng(28651), discard=lambda ok: None)
+    star = lqgame.assumption_report(game).gare
+    H = lqgame.hessian_value_function(game, star.X, star.Y, "K")
+    mirrored = game.mirrored()
+
+    def h(K):  # the K-leader's value, as check_hessian evaluates it
+        return -float(np.sum(lqgame.solve_follower_riccati(mirrored, K).X * game.Sigma))
+
+    rng = np.random.default_rng(28651)
+    for _ in range(2):
+        E = _unit(rng, star.K.shape)
+        fd, err = _derivative(h, star.K, E, 2, 0.01575780138295454)
+        formula = float(E.ravel() @ H @ E.ravel())
+        assert abs(fd - formula) <= err <= 1e-4 * abs(formula), (fd, err, formula)
