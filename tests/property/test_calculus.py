@@ -91,7 +91,9 @@ def test_gradients_equal_finite_differences(game, size, data):
         fdK = _derivative(lambda P: cost(game, P, L), K, DK, 1, 1e-2 * size_P, noise=noise)
         fdL = _derivative(lambda P: cost(game, K, P), L, DL, 1, 1e-2 * size_P, noise=noise)
         for (fd, err), exact in ((fdK, float(np.sum(gK * DK))), (fdL, float(np.sum(gL * DL)))):
-            assert abs(fd - exact) <= 1e-6 * max(abs(fd), abs(exact)) + 10 * err + floor, (fd, err, exact)
+            # no margin on err: _derivative's bound covered the miss on each of 300 draws with n <= 12 (the
+            # largest miss 0.15 of it); the older bound, used with a margin of 10, fell 1.7 times short there
+            assert abs(fd - exact) <= 1e-6 * max(abs(fd), abs(exact)) + err + floor, (fd, err, exact)
             # sharp: the difference quotients resolve the gradient, to 1e-4, or to what f's accuracy allows (a
             # difference quotient's best error grows like the noise to the power 2/3)
             resolution = 1e-4 if noise <= 1e3 * EPS else 1e-4 * np.cbrt(noise / (1e3 * EPS)) ** 2
@@ -220,7 +222,9 @@ def check_hessian(game, leader: str, rng, discard=assume) -> None:
         noise = EPS * max(1e3, 10.0 * float(np.linalg.norm(star.Y, 2)) / np.linalg.eigvalsh(game.Sigma)[0])
         fd, err = _derivative(value, P_star, E, 2, h0, noise=noise)
         formula = float(E.ravel() @ H @ E.ravel())
-        assert abs(fd - formula) <= 1e-6 * abs(formula) + 10 * err, (fd, err, formula)
+        # no margin on err (as for the gradients: the largest miss 0.14 of the bound over 300 draws with
+        # n <= 12); the older bound, used with a margin of 10, fell 3 times short there, 48 on seed 3961549032
+        assert abs(fd - formula) <= 1e-6 * abs(formula) + err, (fd, err, formula)
         # sharp: the difference quotients resolve the curvature (to 1.4e-3 of its largest eigenvalue on a draw
         # of the thorough profile with cond(H) = 2e4). Where they cannot, the example proves little and is
         # discarded: on an (a1)-only draw with L* within 0.01 of the stabilizing set's edge and ||Y*|| = 1e5,
