@@ -36,6 +36,7 @@ from lqgame.strategies import admissible_starts, games
 
 from ..conftest import comparison_lemma_2_residuals
 from .conftest import MAX_N, budget, dims
+from .test_leaders import _gare_accuracy
 
 
 def _rng(data, label="seed"):
@@ -57,6 +58,15 @@ def _stabilizing_pair(game, star, rng, size):
             return K, L
         s *= 0.5
     raise AssertionError("no stabilizing perturbation")  # pragma: no cover
+
+
+def _x_star_error(game, star) -> float:
+    """How far the computed ``X*`` can be from the exact one (absolute): what the GARE's conditioning allows,
+    :func:`tests.property.test_leaders._gare_accuracy` times ``max(||X*||, 1)``, as the leaders' properties
+    allow it. On well-scaled games it lies below the fixed ``1e-9 ||X*||`` that the comparisons below used
+    first; on an (a2)-only draw with ``||A|| = 2.5e5`` and ``||K*|| = 3e5`` (thorough profile, seed
+    3971551536) it is 6.6e-5 for an ``X*`` of norm 2.7."""
+    return _gare_accuracy(game, star) * max(float(np.linalg.norm(star.X)), 1.0)
 
 
 def _rel_close(a, b, rtol, scale=0.0):
@@ -195,9 +205,16 @@ def test_hessian_of_the_leader_value_function(leader, data):
     check_hessian(game, leader, _rng(data))
 
 
-def check_hessian(game, leader: str, rng, discard=assume) -> None:
+def _assume(ok: bool, why: str) -> bool:
+    """Discard the example unless ``ok``, with ``why`` as a hypothesis event (the checks' default)."""
+    if not ok:
+        event(why)
+    return assume(ok)
+
+
+def check_hessian(game, leader: str, rng, discard=_assume) -> None:
     """:func:`test_hessian_of_the_leader_value_function` on one game (the regression tests call it too, with
-    a ``discard`` that does nothing, since hypothesis' ``assume`` belongs inside a property)."""
+    their own ``discard(ok, why)``, since hypothesis' ``assume`` and ``event`` belong inside a property)."""
     star = assumption_report(game).gare
     H = hessian_value_function(game, star.X, star.Y, leader)
     w = np.linalg.eigvalsh(H)
@@ -230,9 +247,9 @@ def check_hessian(game, leader: str, rng, discard=assume) -> None:
         # discarded: on an (a1)-only draw with L* within 0.01 of the stabilizing set's edge and ||Y*|| = 1e5,
         # g is strongly non-quadratic beyond h = 1e-3 and its computed values carry 1e-9 of conditioning
         # noise below h = 1e-4 (the formula still agreed to 0.1 %, within the bound)
-        if not err <= 1e-2 * np.abs(w).max():
-            event("Hessian: finite differences cannot resolve the curvature here; discarded")
-        discard(err <= 1e-2 * np.abs(w).max())
+        discard(
+            err <= 1e-2 * np.abs(w).max(), "Hessian: finite differences cannot resolve the curvature here"
+        )
 
 
 @budget(100)
@@ -242,7 +259,7 @@ def test_saddle_inequalities_on_nash_games(game, size, data):
     rng = _rng(data)
     star = assumption_report(game).gare
     K, L = _stabilizing_pair(game, star, rng, size)
-    tol = 1e-9 * max(np.linalg.norm(star.X, 2), 1.0)
+    tol = max(1e-9 * max(np.linalg.norm(star.X, 2), 1.0), 2.0 * _x_star_error(game, star))
     # each perturbation separately (the pair's stabilizing size may not stabilize it alone: halve)
     for which in ("K", "L"):
         Kp, Lp = (K, star.L) if which == "K" else (star.K, L)
@@ -268,9 +285,13 @@ def test_on_one_sided_games_the_failing_saddle_inequality_fails(side, data):
     B2'X*B2) w z') A_k >= 0 and is non-zero; K* still minimizes f(., L*). On an (a2)-only game the mirror: K*
     does not minimize f(., L*)."""
     game = data.draw(games(side, max_n=dims(6)), label="game")
-    rep = assumption_report(game)
-    star = rep.gare
-    rng = _rng(data)
+    check_one_sided_saddle(game, side, _rng(data))
+
+
+def check_one_sided_saddle(game, side: str, rng, discard=_assume) -> None:
+    """:func:`test_on_one_sided_games_the_failing_saddle_inequality_fails` on one game (``discard`` as in
+    :func:`check_hessian`)."""
+    star = assumption_report(game).gare
     b = game.discount  # the blocks of the discounted problem (cross terms do not enter them)
     if side == "a1-only":
         E, P_star = game.R2 - b * game.B2.T @ star.X @ game.B2, star.L
@@ -293,27 +314,35 @@ def test_on_one_sided_games_the_failing_saddle_inequality_fails(side, data):
     # the identity behind it: X - X* = A'(X - X*)A - dP'E dP (a1-only, P = L) / + dP'E dP (a2-only, P = K)
     dP = P - P_star
     sgn = -1.0 if side == "a1-only" else 1.0
-    # the terms carry the rounding errors of X and X* magnified by A'(.)A (||A|| reached 14 on a thorough
-    # draw)
-    identity_tol = 1e-9 * max(np.linalg.norm(X), 1.0) * (1.0 + np.linalg.norm(A, 2) ** 2)
+    # the terms carry the errors of X and X* magnified by A'(.)A (||A|| reached 14 on a thorough draw), and
+    # X*'s error moves E by up to b ||B||^2 dX, which dP'(.)dP magnifies (seed 3971551536: X* within 6.6e-5,
+    # ||dP|| = 14.5, the identity missed by 4.2e-4, where the rounding allowance alone was 6.7e-9)
+    dX = _x_star_error(game, star)
+    dE = b * np.linalg.norm(game.B2 if side == "a1-only" else game.B1, 2) ** 2 * dX
+    identity_tol = (1e-9 * max(np.linalg.norm(X), 1.0) + 2.0 * dX) * (1.0 + np.linalg.norm(A, 2) ** 2)
+    identity_tol += np.linalg.norm(dP) ** 2 * dE
     assert np.linalg.norm(gap - A.T @ gap @ A - sgn * dP.T @ E @ dP) <= identity_tol
     excess = float(np.sum(gap * game.Sigma))
-    expected = -lam[0] * t**2 * (z @ state_matrix(game, K, L) @ z.T).item()  # > 0
-    # the computed X and X* carry rounding errors of about 1e-10 of ||X*|| (the excess is a difference of
-    # them)
-    floor = 1e-9 * np.linalg.norm(star.X) * np.trace(game.Sigma)
+    zYz = (z @ state_matrix(game, K, L) @ z.T).item()
+    expected = -lam[0] * t**2 * zYz  # > 0
+    # the computed X and X* carry rounding errors of about 1e-10 of ||X*|| on well-scaled games, X* up to dX
+    # on others (the excess is a difference of them), and lam[0] is X*'s to within dE (the same draw: lam[0]
+    # = -1.3e-5, dE = 6.6e-5: whether E is indefinite at all is beyond what X* resolves, and the example is
+    # discarded below)
+    floor = max(1e-9 * np.linalg.norm(star.X), 2.0 * dX) * np.trace(game.Sigma) + t**2 * dE * zYz
     # the predicted excess must stand out of the rounding for the test to conclude anything; where the
     # stabilizing perturbation had to be tiny (8.7 floors on an n = 9 draw of the thorough profile) the
     # example is discarded, not failed: with expected > 3 floors the checks below prove excess > 0 (or < 0)
-    if not expected > 3 * floor:
-        event("one-sided saddle: the stabilizing perturbation too small to resolve; discarded")
-    assume(expected > 3 * floor)
+    if not discard(
+        expected > 3 * floor, "one-sided saddle: the perturbation or E's negative eigenvalue unresolved"
+    ):
+        return
     if side == "a1-only":
         assert abs(excess - expected) <= 1e-6 * expected + floor  # f(K*, L) > f*: the maximizer gains
     else:
         assert abs(excess + expected) <= 1e-6 * expected + floor  # f(K, L*) < f*: the minimizer gains
     # the other side holds: random stabilizing perturbations of the other player's policy
-    tol = 1e-9 * max(np.linalg.norm(star.X, 2), 1.0)
+    tol = max(1e-9 * max(np.linalg.norm(star.X, 2), 1.0), 2.0 * dX)
     other = _unit(rng, (star.K if side == "a1-only" else star.L).shape)
     s = 0.3 * (1.0 + np.linalg.norm(star.K) + np.linalg.norm(star.L))
     for _ in range(60):

@@ -11,7 +11,7 @@ import numpy as np
 import lqgame
 from lqgame import solve
 
-from .test_calculus import _derivative, _unit, check_hessian
+from .test_calculus import _derivative, _unit, check_hessian, check_one_sided_saddle
 from .test_leaders import MAX_ITER, _check_run, _min_eig, _tol
 from .test_metamorphic import check_scaling
 
@@ -63,7 +63,7 @@ def test_hessian_where_two_difference_quotients_agree_by_chance():
     stencil's amplification and the step before's disagreement, and must cover the actual error.
     """
     game = lqgame.load_game(DATA / "hessian_fd_game.json")
-    check_hessian(game, "K", np.random.default_rng(28651), discard=lambda ok: None)
+    check_hessian(game, "K", np.random.default_rng(28651), discard=lambda ok, why: ok)
     star = lqgame.assumption_report(game).gare
     H = lqgame.hessian_value_function(game, star.X, star.Y, "K")
     mirrored = game.mirrored()
@@ -77,3 +77,19 @@ def test_hessian_where_two_difference_quotients_agree_by_chance():
         fd, err = _derivative(h, star.K, E, 2, 0.01575780138295454)
         formula = float(E.ravel() @ H @ E.ravel())
         assert abs(fd - formula) <= err <= 1e-4 * abs(formula), (fd, err, formula)
+
+
+def test_one_sided_saddle_where_E_is_indefinite_only_within_the_accuracy_of_X_star():
+    """Thorough profile, seed 3971551536: an (a2)-only game with ``||A|| = 2.5e5``, ``||K*|| = 3e5``.
+
+    ``X*`` is accurate to 6.6e-5 there (the GARE's conditioning; its residual is 4e-15 of its terms), and the
+    identity ``X - X* = A'(X - X*)A + dP'E dP`` missed by 4.2e-4 against a rounding allowance of 6.7e-9;
+    ``E = R1 + B1'X*B1`` has the eigenvalue -1.3e-5, inside what X*'s error moves it by. The identity now
+    holds within X*'s accuracy, and the example is discarded as unresolvable rather than failed.
+    """
+    game = lqgame.load_game(DATA / "one_sided_saddle_game.json")
+    resolved = []
+    check_one_sided_saddle(
+        game, "a2-only", np.random.default_rng(0), discard=lambda ok, why: resolved.append(ok) or ok
+    )
+    assert resolved == [False]
