@@ -135,9 +135,9 @@ NEWTON_QUADRATIC = 1e-6
 NEWTON_PREDICTED = 1e-15
 #: a Riccati solution is accepted when its relative residual is below this
 RESIDUAL_RTOL = 1e-8
-#: ... and Newton's refinement ends where its steps stall (:func:`_stalled`) at a relative residual below
-#: this (times the size of its Stein equation's terms, :func:`_stalled_residual_bound`): the equation is
-#: solved to working precision, the steps' size is its conditioning
+#: ... and Newton's refinement ends where its steps stall (:func:`_stalled`) at a residual below this times
+#: the size of the terms of its next Stein equation (:func:`_solved_to_floor`): the equation is solved to
+#: working precision, the steps' size is its conditioning
 STALLED_RESIDUAL_RTOL = 1e3 * EPS
 #: structure-preserving doubling: at most this many steps (each squares the error) ...
 SDA_MAX_STEPS = 30
@@ -412,45 +412,39 @@ def _stalled(step: float, previous: float | None) -> bool:
     return previous is not None and 2.0 * step > previous
 
 
-def _solved_to_floor(residual: float, scale: float, A_cl: np.ndarray, X: np.ndarray, M: np.ndarray) -> bool:
-    """Whether a relative ``residual`` (of the given ``scale``) at the Newton iterate ``X`` of
-    ``X = A_cl' X A_cl + M`` is at the rounding floor: :data:`STALLED_RESIDUAL_RTOL`, or the larger
-    :func:`_stalled_residual_bound` (computed only when needed: two products of absolute values)."""
-    return residual <= STALLED_RESIDUAL_RTOL or residual <= _stalled_residual_bound(A_cl, X, M, scale)
+def _solved_to_floor(A_cl: np.ndarray, M: np.ndarray, M_terms: float, X: np.ndarray) -> bool:
+    """Whether ``X`` solves the Riccati equation to its rounding floor, judged in closed-loop form.
 
-
-def _stalled_residual_bound(A_cl: np.ndarray, X: np.ndarray, M: np.ndarray, scale: float) -> float:
-    """The residual at which a stalled refinement is solved to working precision.
-
-    A Newton iterate solves the Stein equation ``X = A_cl' X A_cl + M``; a backward-stable solve is
-    exact for data changed by a few ``eps`` times the terms it sums, ``|A_cl|'|X||A_cl| + |M| + |X|``
-    (:func:`lqgame.linalg.term_magnitude`). Where the closed loop is far from normal (``||A_cl|| >> 1``
-    although it is Schur) those terms dwarf the Riccati residual's ``scale``, and no step can bring the
-    residual below ``eps`` times their ratio. The bound is :data:`STALLED_RESIDUAL_RTOL` times that
-    ratio (at least 1); the final acceptance, :data:`RESIDUAL_RTOL`, still applies.
+    ``A_cl`` and ``M`` are the next Newton step's Stein equation ``X = A_cl' X A_cl + M``, built from the
+    gains of ``X`` itself; at those gains the Riccati residual equals that equation's residual, and an
+    error of the gains changes it only to second order (the gains are the stationary point of the
+    quadratic it minimaxes). Its rounding floor is a few ``eps`` times the terms it sums,
+    ``|A_cl|'|X||A_cl|``, ``M_terms`` (the size of the terms that built ``M``) and ``X``
+    (:func:`lqgame.linalg.term_magnitude`), whatever the scale of the open-loop ``A'XA``: a residual
+    relative to that scale reaches its floor far from the solution where ``||A|| >> ||A_cl||``, one
+    relative to the closed loop's terms does not (``docs/findings.md``). At the floor when below
+    :data:`STALLED_RESIDUAL_RTOL`.
     """
-    terms = term_magnitude(A_cl.T, X, A_cl) + float(np.linalg.norm(M)) + float(np.linalg.norm(X))
-    return STALLED_RESIDUAL_RTOL * max(1.0, terms / max(scale, np.finfo(float).tiny))
-
-
-def _follower_residual_and_scale(problem: _FollowerProblem, X: np.ndarray) -> tuple[float, float]:
-    """The follower equation's relative residual (:func:`_follower_residual`) and its scale."""
-    AXA = problem.A_L.T @ X @ problem.A_L
-    residual = np.linalg.norm(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
-    scale = float(np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X))
-    return float(residual / max(scale, np.finfo(float).tiny)), scale
+    residual = float(np.linalg.norm(A_cl.T @ X @ A_cl + M - X))
+    terms = term_magnitude(A_cl.T, X, A_cl) + M_terms + float(np.linalg.norm(X))
+    return residual <= STALLED_RESIDUAL_RTOL * terms
 
 
 def _follower_residual(problem: _FollowerProblem, X: np.ndarray) -> float:
     """The follower equation's relative residual ``||Res(X)||_F / (||A_L'XA_L|| + ||Q - L'R2L|| + ||X||)``."""
-    return _follower_residual_and_scale(problem, X)[0]
+    AXA = problem.A_L.T @ X @ problem.A_L
+    residual = np.linalg.norm(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
+    scale = float(np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X))
+    return float(residual / max(scale, np.finfo(float).tiny))
 
 
 def _follower_stalled_at_floor(problem: _FollowerProblem, K: np.ndarray, X: np.ndarray) -> bool:
-    """Whether ``X = X(K, L)`` solves the follower's equation to its floor (:func:`_solved_to_floor`)."""
-    residual, scale = _follower_residual_and_scale(problem, X)
+    """Whether ``X`` solves the follower's equation to its rounding floor, ``K`` the gain of ``X``
+    (:func:`_solved_to_floor`)."""
+    R1 = problem.game.R1
     A_cl = problem.A_L - problem.game.B1 @ K
-    return _solved_to_floor(residual, scale, A_cl, X, problem.Qt + K.T @ problem.game.R1 @ K)
+    M_terms = float(np.linalg.norm(problem.Qt)) + term_magnitude(K.T, R1, K)
+    return _solved_to_floor(A_cl, symmetrize(problem.Qt + K.T @ R1 @ K), M_terms, X)
 
 
 def _refine_follower(
@@ -466,10 +460,10 @@ def _refine_follower(
         X, K_new, E_min = _hewer_step(problem, K) if first is None else first
         first = None
         step = float(np.linalg.norm(K_new - K)) / max(float(np.linalg.norm(K_new)), 1.0)
-        K_used, K = K, K_new  # X is the value of K_used
+        K = K_new  # X is the value of the previous gain; K_new is the gain of X
         if _settled(step, previous):
             break
-        if _stalled(step, previous) and _follower_stalled_at_floor(problem, K_used, X):
+        if _stalled(step, previous) and _follower_stalled_at_floor(problem, K, X):
             break  # the steps stopped shrinking at a solution to working precision
         previous = step
     else:
@@ -539,24 +533,23 @@ def gare_residual(game: LQGame, X: np.ndarray) -> float:
 
 def _gare_residual(game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray) -> float:
     """:func:`gare_residual` on a game of the paper's form, with ``B`` and ``R`` of :func:`_stacked`."""
-    return _gare_residual_and_scale(game, B, R, X)[0]
-
-
-def _gare_residual_and_scale(
-    game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray
-) -> tuple[float, float]:
-    """:func:`_gare_residual` and its scale ``||Q|| + ||A'XA|| + ||X||``."""
     G = R + B.T @ X @ B
     BXA = B.T @ X @ game.A
     AXA = game.A.T @ X @ game.A
     res = AXA - X + game.Q - BXA.T @ np.linalg.solve(G, BXA)
     scale = float(np.linalg.norm(game.Q) + np.linalg.norm(AXA) + np.linalg.norm(X))
-    return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny)), scale
+    return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny))
 
 
-def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, R: np.ndarray, A_cl, M, X) -> bool:
-    """Whether the Newton iterate ``X`` (of ``X = A_cl'XA_cl + M``) solves the GARE to its rounding floor."""
-    return _solved_to_floor(*_gare_residual_and_scale(game, B, R, X), A_cl, X, M)
+def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, KL: np.ndarray, X: np.ndarray) -> bool:
+    """Whether ``X`` solves the GARE to its rounding floor, ``KL = [K; L]`` the gains of ``X``
+    (:func:`_solved_to_floor`)."""
+    K, L = KL[: game.m1], KL[game.m1 :]
+    M = symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
+    M_terms = (
+        float(np.linalg.norm(game.Q)) + term_magnitude(K.T, game.R1, K) + term_magnitude(L.T, game.R2, L)
+    )
+    return _solved_to_floor(game.A - B @ KL, M, M_terms, X)
 
 
 def _pencil_distance_to_unit_circle(game: LQGame) -> float:
@@ -688,7 +681,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
             if _settled(step, previous):
                 settled = True
                 break
-            if _stalled(step, previous) and _gare_stalled_at_floor(game, B, R, A_cl, M, X):
+            if _stalled(step, previous) and _gare_stalled_at_floor(game, B, KL, X):
                 settled = True  # the steps stopped shrinking at a solution to working precision
                 break
             previous = step

@@ -36,7 +36,6 @@ from lqgame.strategies import admissible_starts, games
 
 from ..conftest import comparison_lemma_2_residuals
 from .conftest import MAX_N, budget, dims
-from .test_leaders import _gare_accuracy
 
 
 def _rng(data, label="seed"):
@@ -58,15 +57,6 @@ def _stabilizing_pair(game, star, rng, size):
             return K, L
         s *= 0.5
     raise AssertionError("no stabilizing perturbation")  # pragma: no cover
-
-
-def _x_star_error(game, star) -> float:
-    """How far the computed ``X*`` can be from the exact one (absolute): what the GARE's conditioning allows,
-    :func:`tests.property.test_leaders._gare_accuracy` times ``max(||X*||, 1)``, as the leaders' properties
-    allow it. On well-scaled games it lies below the fixed ``1e-9 ||X*||`` that the comparisons below used
-    first; on an (a2)-only draw with ``||A|| = 2.5e5`` and ``||K*|| = 3e5`` (thorough profile, seed
-    3971551536) it is 6.6e-5 for an ``X*`` of norm 2.7."""
-    return _gare_accuracy(game, star) * max(float(np.linalg.norm(star.X)), 1.0)
 
 
 def _rel_close(a, b, rtol, scale=0.0):
@@ -259,7 +249,7 @@ def test_saddle_inequalities_on_nash_games(game, size, data):
     rng = _rng(data)
     star = assumption_report(game).gare
     K, L = _stabilizing_pair(game, star, rng, size)
-    tol = max(1e-9 * max(np.linalg.norm(star.X, 2), 1.0), 2.0 * _x_star_error(game, star))
+    tol = 1e-9 * max(np.linalg.norm(star.X, 2), 1.0)
     # each perturbation separately (the pair's stabilizing size may not stabilize it alone: halve)
     for which in ("K", "L"):
         Kp, Lp = (K, star.L) if which == "K" else (star.K, L)
@@ -314,27 +304,20 @@ def check_one_sided_saddle(game, side: str, rng, discard=_assume) -> None:
     # the identity behind it: X - X* = A'(X - X*)A - dP'E dP (a1-only, P = L) / + dP'E dP (a2-only, P = K)
     dP = P - P_star
     sgn = -1.0 if side == "a1-only" else 1.0
-    # the terms carry the errors of X and X* magnified by A'(.)A (||A|| reached 14 on a thorough draw), and
-    # X*'s error moves E by up to b ||B||^2 dX, which dP'(.)dP magnifies (seed 3971551536: X* within 6.6e-5,
-    # ||dP|| = 14.5, the identity missed by 4.2e-4, where the rounding allowance alone was 6.7e-9)
-    dX = _x_star_error(game, star)
-    dE = b * np.linalg.norm(game.B2 if side == "a1-only" else game.B1, 2) ** 2 * dX
-    identity_tol = (1e-9 * max(np.linalg.norm(X), 1.0) + 2.0 * dX) * (1.0 + np.linalg.norm(A, 2) ** 2)
-    identity_tol += np.linalg.norm(dP) ** 2 * dE
+    # the terms carry the rounding errors of X and X* magnified by A'(.)A (||A|| reached 14 on a thorough
+    # draw)
+    identity_tol = 1e-9 * max(np.linalg.norm(X), 1.0) * (1.0 + np.linalg.norm(A, 2) ** 2)
     assert np.linalg.norm(gap - A.T @ gap @ A - sgn * dP.T @ E @ dP) <= identity_tol
     excess = float(np.sum(gap * game.Sigma))
-    zYz = (z @ state_matrix(game, K, L) @ z.T).item()
-    expected = -lam[0] * t**2 * zYz  # > 0
-    # the computed X and X* carry rounding errors of about 1e-10 of ||X*|| on well-scaled games, X* up to dX
-    # on others (the excess is a difference of them), and lam[0] is X*'s to within dE (the same draw: lam[0]
-    # = -1.3e-5, dE = 6.6e-5: whether E is indefinite at all is beyond what X* resolves, and the example is
-    # discarded below)
-    floor = max(1e-9 * np.linalg.norm(star.X), 2.0 * dX) * np.trace(game.Sigma) + t**2 * dE * zYz
+    expected = -lam[0] * t**2 * (z @ state_matrix(game, K, L) @ z.T).item()  # > 0
+    # the computed X and X* carry rounding errors of about 1e-10 of ||X*|| (the excess is a difference of
+    # them)
+    floor = 1e-9 * np.linalg.norm(star.X) * np.trace(game.Sigma)
     # the predicted excess must stand out of the rounding for the test to conclude anything; where the
     # stabilizing perturbation had to be tiny (8.7 floors on an n = 9 draw of the thorough profile) the
     # example is discarded, not failed: with expected > 3 floors the checks below prove excess > 0 (or < 0)
     if not discard(
-        expected > 3 * floor, "one-sided saddle: the perturbation or E's negative eigenvalue unresolved"
+        expected > 3 * floor, "one-sided saddle: the stabilizing perturbation too small to resolve"
     ):
         return
     if side == "a1-only":
@@ -342,7 +325,7 @@ def check_one_sided_saddle(game, side: str, rng, discard=_assume) -> None:
     else:
         assert abs(excess + expected) <= 1e-6 * expected + floor  # f(K, L*) < f*: the minimizer gains
     # the other side holds: random stabilizing perturbations of the other player's policy
-    tol = max(1e-9 * max(np.linalg.norm(star.X, 2), 1.0), 2.0 * dX)
+    tol = 1e-9 * max(np.linalg.norm(star.X, 2), 1.0)
     other = _unit(rng, (star.K if side == "a1-only" else star.L).shape)
     s = 0.3 * (1.0 + np.linalg.norm(star.K) + np.linalg.norm(star.L))
     for _ in range(60):

@@ -79,17 +79,18 @@ def test_hessian_where_two_difference_quotients_agree_by_chance():
         assert abs(fd - formula) <= err <= 1e-4 * abs(formula), (fd, err, formula)
 
 
-def test_one_sided_saddle_where_E_is_indefinite_only_within_the_accuracy_of_X_star():
+def test_one_sided_saddle_on_a_game_whose_open_loop_terms_dwarf_X_star():
     """Thorough profile, seed 3971551536: an (a2)-only game with ``||A|| = 2.5e5``, ``||K*|| = 3e5``.
 
-    ``X*`` is accurate to 6.6e-5 there (the GARE's conditioning; its residual is 4e-15 of its terms), and the
-    identity ``X - X* = A'(X - X*)A + dP'E dP`` missed by 4.2e-4 against a rounding allowance of 6.7e-9;
-    ``E = R1 + B1'X*B1`` has the eigenvalue -1.3e-5, inside what X*'s error moves it by. The identity now
-    holds within X*'s accuracy, and the example is discarded as unresolvable rather than failed.
+    The identity ``X - X* = A'(X - X*)A + dP'E dP`` missed by 4.2e-4 against a rounding allowance of 6.7e-9:
+    ``solve_gare``'s ``X*`` was 9e-4 from the 60-digit solution, its Newton refinement stopped early by a
+    floor test that the open-loop terms (``||A'X*A|| = 1.6e11``) fooled
+    (``tests/unit/test_fast_kernels.py::test_gare_refinement_is_not_stopped_by_the_open_loop_scale``). With
+    the library fixed the property holds unchanged, and the example is resolved, not discarded.
     """
     game = lqgame.load_game(DATA / "one_sided_saddle_game.json")
     resolved = []
     check_one_sided_saddle(
         game, "a2-only", np.random.default_rng(0), discard=lambda ok, why: resolved.append(ok) or ok
     )
-    assert resolved == [False]
+    assert resolved == [True]

@@ -6,6 +6,7 @@ Correctness only (the speed is measured by ``make bench``); every test runs in w
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -251,8 +252,8 @@ def test_gare_of_an_extremely_ill_conditioned_lqr_game():
 
     The closed loop is Schur with ||A_cl|| = 1.4e4, so the Stein equations of Newton's refinement sum
     terms 2e5 times the GARE residual's scale; their steps wandered between 1e-6 and 3e-5 at residuals
-    of 1e-12 to 2e-10, and the game was called unsolvable. The stall rule's residual bound now scales
-    with those terms (``_stalled_residual_bound``). The equation is so ill-conditioned (||Y|| = 7e9)
+    of 1e-12 to 2e-10, and the game was called unsolvable. The stall rule's floor test now measures the
+    residual against those terms (``_solved_to_floor``). The equation is so ill-conditioned (||Y|| = 7e9)
     that its solution is known only to about eps ||Y|| times 1e2: against a 60-digit Newton solution,
     lqgame's X is 1.2e-4 off and scipy's 1.6e-7 (docs/findings.md).
     """
@@ -271,11 +272,35 @@ def test_gare_of_an_extremely_ill_conditioned_lqr_game():
     assert terms / scale > 1e5  # why the fixed bound of 1e3 eps could not be met
 
 
-def test_stalled_residual_bound_is_the_fixed_one_on_a_normal_closed_loop():
-    """A contraction with ||A_cl|| < 1 sums no more than the residual's scale: the bound stays 1e3 eps."""
+def test_floor_test_on_a_normal_closed_loop():
+    """An exact Stein solution is at its floor; one moved by 1e-8 of its size is not."""
     A_cl = 0.5 * np.eye(3)
     X = np.diag([1.0, 2.0, 3.0])
     M = X - A_cl.T @ X @ A_cl
-    scale = np.linalg.norm(M) + np.linalg.norm(A_cl.T @ X @ A_cl) + np.linalg.norm(X)
-    assert ric._stalled_residual_bound(A_cl, X, M, scale) == ric.STALLED_RESIDUAL_RTOL
-    assert ric._stalled_residual_bound(1e3 * A_cl, X, M, scale) > 1e4 * ric.STALLED_RESIDUAL_RTOL
+    assert ric._solved_to_floor(A_cl, M, float(np.linalg.norm(M)), X)
+    assert not ric._solved_to_floor(A_cl, M, float(np.linalg.norm(M)), X + 1e-8 * np.eye(3))
+
+
+def test_gare_refinement_is_not_stopped_by_the_open_loop_scale():
+    """Found by the thorough profile (seed 3971551536): an (a2)-only game with ||A|| = 2.5e5, ||K*|| = 3e5.
+
+    The GARE residual's scale ||A'X*A|| = 1.6e11 dwarfs ||X*|| = 2.7, so an X 1e-3 off has a relative
+    residual below 1e3 eps; Newton's steps (6.5e-4, 7.3e-5, 3.7e-5, ...: slow at first, the m1 block of
+    R + B'XB has cond 1e5) failed to halve once, the stall rule found that residual at its floor, and
+    solve_gare returned an X 9e-4 from the 60-digit solution (scipy's: 5.6e-6). The floor is now judged
+    in the next Newton step's closed-loop form, whose terms are 1e6, not 1e11.
+    """
+    data = Path(__file__).parent / "data"
+    g = lqgame.load_game(Path(__file__).parents[1] / "property" / "data" / "one_sided_saddle_game.json")
+    X_exact = np.array(json.loads((data / "open_loop_terms_X.json").read_text())["X"])
+    sol = lqgame.solve_gare(g)
+    assert np.linalg.norm(sol.X - X_exact) <= 1e-8 * np.linalg.norm(X_exact)
+    # why the open-loop residual could not tell: X* moved by 1e-3 is "at the floor" by it, not by the new test
+    f = g.folded()
+    B, R = ric._stacked(f)
+    X_off = X_exact + 1e-3 * np.eye(g.n)
+    assert ric._gare_residual(f, B, R, X_off) < ric.STALLED_RESIDUAL_RTOL
+    KL = np.linalg.solve(R + B.T @ X_off @ B, B.T @ X_off @ f.A)
+    assert not ric._gare_stalled_at_floor(f, B, KL, X_off)
+    KL = np.linalg.solve(R + B.T @ sol.X @ B, B.T @ sol.X @ f.A)
+    assert ric._gare_stalled_at_floor(f, B, KL, sol.X)
