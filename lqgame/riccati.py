@@ -412,21 +412,22 @@ def _stalled(step: float, previous: float | None) -> bool:
     return previous is not None and 2.0 * step > previous
 
 
-def _solved_to_floor(A_cl: np.ndarray, M: np.ndarray, M_terms: float, X: np.ndarray) -> bool:
+def _solved_to_floor(A_cl: np.ndarray, A_cl_terms: np.ndarray, M: np.ndarray, M_terms: float, X) -> bool:
     """Whether ``X`` solves the Riccati equation to its rounding floor, judged in closed-loop form.
 
     ``A_cl`` and ``M`` are the next Newton step's Stein equation ``X = A_cl' X A_cl + M``, built from the
     gains of ``X`` itself; at those gains the Riccati residual equals that equation's residual, and an
     error of the gains changes it only to second order (the gains are the stationary point of the
-    quadratic it minimaxes). Its rounding floor is a few ``eps`` times the terms it sums,
-    ``|A_cl|'|X||A_cl|``, ``M_terms`` (the size of the terms that built ``M``) and ``X``
-    (:func:`lqgame.linalg.term_magnitude`), whatever the scale of the open-loop ``A'XA``: a residual
-    relative to that scale reaches its floor far from the solution where ``||A|| >> ||A_cl||``, one
-    relative to the closed loop's terms does not (``docs/findings.md``). At the floor when below
+    quadratic it minimaxes). Its rounding floor is a few ``eps`` times the terms that compute it:
+    ``A_cl' X A_cl`` with ``A_cl = A - B [K; L]`` formed from terms ``A_cl_terms = |A| + |B||[K; L]|``
+    (entrywise), hence ``|A_cl_terms|'|X||A_cl|`` (:func:`lqgame.linalg.term_magnitude`); ``M_terms``,
+    the size of the terms that built ``M``; and ``X``. That holds whatever the scale of the open-loop
+    ``A'XA``: a residual relative to it reaches its floor far from the solution where
+    ``||A|| >> ||A_cl||``, this one does not (``docs/findings.md``). At the floor when below
     :data:`STALLED_RESIDUAL_RTOL`.
     """
     residual = float(np.linalg.norm(A_cl.T @ X @ A_cl + M - X))
-    terms = term_magnitude(A_cl.T, X, A_cl) + M_terms + float(np.linalg.norm(X))
+    terms = term_magnitude(A_cl_terms.T, X, A_cl) + M_terms + float(np.linalg.norm(X))
     return residual <= STALLED_RESIDUAL_RTOL * terms
 
 
@@ -440,11 +441,12 @@ def _follower_residual(problem: _FollowerProblem, X: np.ndarray) -> float:
 
 def _follower_stalled_at_floor(problem: _FollowerProblem, K: np.ndarray, X: np.ndarray) -> bool:
     """Whether ``X`` solves the follower's equation to its rounding floor, ``K`` the gain of ``X``
-    (:func:`_solved_to_floor`)."""
-    R1 = problem.game.R1
-    A_cl = problem.A_L - problem.game.B1 @ K
-    M_terms = float(np.linalg.norm(problem.Qt)) + term_magnitude(K.T, R1, K)
-    return _solved_to_floor(A_cl, symmetrize(problem.Qt + K.T @ R1 @ K), M_terms, X)
+    (:func:`_solved_to_floor`; ``A_cl = A - B2 L - B1 K``)."""
+    game = problem.game
+    A_cl = problem.A_L - game.B1 @ K
+    A_cl_terms = np.abs(game.A) + np.abs(game.B2) @ np.abs(problem.L) + np.abs(game.B1) @ np.abs(K)
+    M_terms = float(np.linalg.norm(problem.Qt)) + term_magnitude(K.T, game.R1, K)
+    return _solved_to_floor(A_cl, A_cl_terms, symmetrize(problem.Qt + K.T @ game.R1 @ K), M_terms, X)
 
 
 def _refine_follower(
@@ -549,7 +551,8 @@ def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, KL: np.ndarray, X: np.nd
     M_terms = (
         float(np.linalg.norm(game.Q)) + term_magnitude(K.T, game.R1, K) + term_magnitude(L.T, game.R2, L)
     )
-    return _solved_to_floor(game.A - B @ KL, M, M_terms, X)
+    A_cl_terms = np.abs(game.A) + np.abs(B) @ np.abs(KL)
+    return _solved_to_floor(game.A - B @ KL, A_cl_terms, M, M_terms, X)
 
 
 def _pencil_distance_to_unit_circle(game: LQGame) -> float:

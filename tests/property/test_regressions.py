@@ -84,7 +84,7 @@ def test_one_sided_saddle_on_a_game_whose_open_loop_terms_dwarf_X_star():
 
     The identity ``X - X* = A'(X - X*)A + dP'E dP`` missed by 4.2e-4 against a rounding allowance of 6.7e-9:
     ``solve_gare``'s ``X*`` was 9e-4 from the 60-digit solution, its Newton refinement stopped early by a
-    floor test that the open-loop terms (``||A'X*A|| = 1.6e11``) fooled
+    floor test that the open-loop terms (``||A'X*A|| = 9.4e10``) fooled
     (``tests/unit/test_fast_kernels.py::test_gare_refinement_is_not_stopped_by_the_open_loop_scale``). With
     the library fixed the property holds unchanged, and the example is resolved, not discarded.
     """

@@ -277,18 +277,18 @@ def test_floor_test_on_a_normal_closed_loop():
     A_cl = 0.5 * np.eye(3)
     X = np.diag([1.0, 2.0, 3.0])
     M = X - A_cl.T @ X @ A_cl
-    assert ric._solved_to_floor(A_cl, M, float(np.linalg.norm(M)), X)
-    assert not ric._solved_to_floor(A_cl, M, float(np.linalg.norm(M)), X + 1e-8 * np.eye(3))
+    assert ric._solved_to_floor(A_cl, np.abs(A_cl), M, float(np.linalg.norm(M)), X)
+    assert not ric._solved_to_floor(A_cl, np.abs(A_cl), M, float(np.linalg.norm(M)), X + 1e-8 * np.eye(3))
 
 
 def test_gare_refinement_is_not_stopped_by_the_open_loop_scale():
     """Found by the thorough profile (seed 3971551536): an (a2)-only game with ||A|| = 2.5e5, ||K*|| = 3e5.
 
-    The GARE residual's scale ||A'X*A|| = 1.6e11 dwarfs ||X*|| = 2.7, so an X 1e-3 off has a relative
+    The GARE residual's scale ||A'X*A|| = 9.4e10 dwarfs ||X*|| = 2.7, so an X 1e-3 off has a relative
     residual below 1e3 eps; Newton's steps (6.5e-4, 7.3e-5, 3.7e-5, ...: slow at first, the m1 block of
     R + B'XB has cond 1e5) failed to halve once, the stall rule found that residual at its floor, and
     solve_gare returned an X 9e-4 from the 60-digit solution (scipy's: 5.6e-6). The floor is now judged
-    in the next Newton step's closed-loop form, whose terms are 1e6, not 1e11.
+    in the next Newton step's closed-loop form, whose terms are 6e6, not 9e10.
     """
     data = Path(__file__).parent / "data"
     g = lqgame.load_game(Path(__file__).parents[1] / "property" / "data" / "one_sided_saddle_game.json")
