@@ -63,8 +63,27 @@ def _folding_scale(game) -> float:
     )
 
 
+def _eigenvalue_shift(game, s, sm, T) -> float:
+    """Bauer-Fike's bound ``cond(V) ||B1 dK + B2 dL||_2`` on how far the eigenvalues of the GARE point's
+    closed loop (eigenvectors ``V``) move when its gains change from ``s``'s to ``sm``'s, taken back to
+    ``game``'s coordinates (``K_moved T``); in the folded form, whose closed loop the radius is of."""
+    f = game.folded()
+    K, L = game.folded_policy("K", s.K), game.folded_policy("L", s.L)
+    dK, dL = game.folded_policy("K", sm.K @ T) - K, game.folded_policy("L", sm.L @ T) - L
+    V = np.linalg.eig(f.A - f.B1 @ K - f.B2 @ L)[1]
+    return float(np.linalg.cond(V) * np.linalg.norm(f.B1 @ dK + f.B2 @ dL, 2))
+
+
+# thorough profile, seed 407811898: cross terms folded into ||Q|| = 1.3e7 (X's 1.26e-8 apart), and a closed
+# loop with cond(V) = 950 (the radii 6.3e-7 apart)
+FOLDING_ROUNDS_X = load_game(Path(__file__).parent / "data" / "coordinates_folding_game.json")
+GAINS_MOVE_RADIUS = load_game(Path(__file__).parent / "data" / "coordinates_radius_game.json")
+
+
 @budget(80)
 @given(game=games("a1", max_n=MAX_N), seed=st.integers(0, 2**32 - 1))
+@example(game=FOLDING_ROUNDS_X, seed=0)
+@example(game=GAINS_MOVE_RADIUS, seed=0)
 def test_change_of_state_coordinates(game, seed):
     T = _transform(np.random.default_rng(seed), game.n)
     Ti = np.linalg.inv(T)
@@ -72,17 +91,22 @@ def test_change_of_state_coordinates(game, seed):
     r, rm = assumption_report(game), assumption_report(moved)
     s, sm = r.gare, rm.gare
     assert rm.point == r.point
-    assert _rel(sm.X, Ti.T @ s.X @ Ti) < 1e-8
+    # folding the cross terms rounds Q~ at the size of the terms it sums, eps times _folding_scale, and X*
+    # moves by up to ||Y*|| times that (thorough profile, seed 407811898: ||Q|| = 1.3e7 with S1 = 4.5e3, the
+    # X's 1.26e-8 apart, each 3e-11 from its own folded game's 60-digit solution; that allowance 2.6e-7)
+    folded_X = 10 * EPS * _folding_scale(game) * np.linalg.norm(s.Y) / np.linalg.norm(s.X)
+    assert _rel(sm.X, Ti.T @ s.X @ Ti) < max(1e-8, folded_X)
     assert _rel(sm.K, s.K @ Ti) < 1e-7 and _rel(sm.L, s.L @ Ti) < 1e-7
-    # folding the cross terms rounds Q~ at the size of the terms it sums, which Tr(dQ~ Y*) carries into the
-    # value (thorough profile, seed 993832118: n = 1, L* = 1796 from S2, values 5e-9 apart, both residuals
-    # at eps); the fixed bound or that
+    # which Tr(dQ~ Y*) carries into the value (thorough profile, seed 993832118: n = 1, L* = 1796 from S2,
+    # values 5e-9 apart, both residuals at eps); the fixed bound or that
     folding = 1e2 * EPS * _folding_scale(game) * np.linalg.norm(s.Y) * np.trace(game.Sigma)
     assert abs(sm.value - s.value) <= max(
         1e-9 * (abs(s.value) + np.linalg.norm(s.X) * np.trace(game.Sigma)), folding
     )
-    # eigenvalues of a non-normal closed loop move by up to ~sqrt(eps) under rounding
-    assert abs(sm.spectral_radius - s.spectral_radius) < 1e-7
+    # eigenvalues of a non-normal closed loop move by up to ~sqrt(eps) under rounding, and by what the gains'
+    # difference moves them, at most cond(V) ||B dKL|| (Bauer-Fike; the same seed: cond(V) = 950, the radii
+    # 6.3e-7 apart)
+    assert abs(sm.spectral_radius - s.spectral_radius) < max(1e-7, _eigenvalue_shift(game, s, sm, T))
     assert abs(rm.a1_margin - r.a1_margin) < 1e-7 * max(1.0, abs(r.a1_margin))
 
 
@@ -132,6 +156,24 @@ def test_scaling_all_costs(leader, update, c, data):
     check_scaling(game, leader, update, c, P0)
 
 
+def _sensitivity(game: LQGame, leader: str, update: str, P0: np.ndarray, run) -> np.ndarray:
+    """How much the leader's run amplifies a perturbation: the largest ratio, up to each iteration, of the
+    distance between ``run`` and a run from ``P0`` moved by ``1e-10 max(||P0||, 1)`` to that move (at
+    least 1; iterations beyond the second run's end keep its last value), times ``sqrt(P0.size)``: a
+    random move has about ``1 / sqrt(P0.size)`` of its length along the direction amplified most."""
+    move = 1e-10 * max(float(np.linalg.norm(P0)), 1.0)
+    E = np.random.default_rng(0).standard_normal(P0.shape)
+    other = solve(
+        game, leader=leader, update=update, init=P0 + move * E / np.linalg.norm(E), max_iter=MAX_ITER
+    )
+    ratios = [1.0]
+    for ia, ib in zip(run.history, other.history):
+        P, Pm = (ia.L, ib.L) if leader == "L" else (ia.K, ib.K)
+        ratios.append(max(ratios[-1], float(np.linalg.norm(Pm - P)) / move))
+    ratios = ratios[1:]
+    return np.sqrt(P0.size) * np.array(ratios + [ratios[-1]] * (len(run.history) - len(ratios)))
+
+
 def check_scaling(game: LQGame, leader: str, update: str, c: float, P0: np.ndarray) -> None:
     """:func:`test_scaling_all_costs` on one game and start (the regression tests call it too)."""
     scaled = LQGame(
@@ -164,12 +206,15 @@ def check_scaling(game: LQGame, leader: str, update: str, c: float, P0: np.ndarr
     # when the noise dips below it (same seed: both runs reach 2.5e-8 at iteration 6, then one 2.7e-11,
     # the other 1.3e-10, 1.8e-10, 1.5e-10, 4.1e-11: 7 and 10 iterations)
     assert a.converged == b.converged and abs(_reached(a, 1e-8) - _reached(b, 1e-8)) <= 2 + a.iterations // 50
+    growth = _sensitivity(game, leader, update, P0, a)
     for ia, ib in zip(a.history, b.history):
-        # the two runs' rounding differences add up, at most by a step's rounding per iteration of a
-        # non-expanding update (thorough profile, seed 8984683: over 1693 natural-gradient iterations with
-        # lambda_min(O*) = 3e-4, the L's 2.2e-8 apart near the end, each 3e-7 from L*, the residuals the same
-        # to two digits)
-        drift = 1e-8 * (1.0 + ia.index / 100.0)
+        # the two runs' rounding differences add up, by a step's rounding per iteration of a non-expanding
+        # update (thorough profile, seed 8984683: over 1693 natural-gradient iterations with lambda_min(O*)
+        # = 3e-4, the L's 2.2e-8 apart near the end, each 3e-7 from L*, the residuals the same to two
+        # digits), and more where the update expands perturbations on the way (seed 407811898: 2e-11 apart at
+        # iteration 5, 3.2e-8 at 36, where a start moved by 1e-10 has grown 28 and 326 times): per iteration a
+        # rounding of 1e4 eps (the best responses' and the step's; about 3e3 eps there), times that growth
+        drift = max(1e-8 * (1.0 + ia.index / 100.0), 1e4 * EPS * (1.0 + ia.index) * growth[ia.index])
         P, Ps = (ia.L, ib.L) if leader == "L" else (ia.K, ib.K)
         assert np.linalg.norm(Ps - P) <= drift * max(np.linalg.norm(P), 1.0)
         assert _rel(ib.X, c * ia.X) < drift

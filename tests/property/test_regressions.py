@@ -54,6 +54,20 @@ def test_scaling_with_an_ill_conditioned_gain_equation():
     check_scaling(game, "L", "natural-gradient", 1e-3, np.zeros((game.m2, game.n)))
 
 
+def test_scaling_where_the_update_amplifies_rounding():
+    """Thorough profile, seed 407811898: the runs 2e-11 apart at iteration 5 and 3.2e-8 at 36, beyond the
+    fixed drift of 1.4e-8; a start moved by 1e-10 grows 326 times over those iterations."""
+    game = lqgame.load_game(DATA / "scaling_growth_game.json")
+    start = np.array(
+        [
+            [0.2159879068722032, -0.5362990701725167],
+            [5.025149995410446, -16.127072553176866],
+            [-1.445453702183284, 4.378247834848704],
+        ]
+    )
+    check_scaling(game, "L", "natural-gradient", 1e-3, start)
+
+
 def test_hessian_where_two_difference_quotients_agree_by_chance():
     """Thorough profile, seed 3961549032: the second difference 0.8012461, the formula 0.8012485.
 
