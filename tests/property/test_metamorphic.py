@@ -19,7 +19,16 @@ import scipy.linalg as sla
 from hypothesis import event, example, given
 from hypothesis import strategies as st
 
-from lqgame import LQGame, NotStabilizingError, assumption_report, load_game, random_game, solve, solve_gare
+from lqgame import (
+    LQGame,
+    NotStabilizingError,
+    assumption_report,
+    load_game,
+    random_game,
+    solve,
+    solve_gare,
+    state_matrix,
+)
 from lqgame.linalg import EPS, is_stabilizable, solve_state_lyapunov, term_magnitude
 from lqgame.strategies import admissible_starts, games
 
@@ -63,6 +72,15 @@ def _folding_scale(game) -> float:
     )
 
 
+def _folding_accuracy(game, X: np.ndarray, Y: np.ndarray) -> float:
+    """The relative accuracy of a value matrix ``X`` (state matrix ``Y``) that the folded state cost allows:
+    ``Q~`` is rounded at eps times :func:`_folding_scale`, and ``X`` moves by up to ``||Y||`` times that (ten
+    times it here). Found by the thorough profile (seed 407811898): ``||Q|| = 1.3e7`` with ``S1 = 4.5e3``,
+    two games' ``X*`` 1.26e-8 apart where each was 3e-11 from its own folded game's 60-digit solution; this
+    is 2.6e-7 there."""
+    return 10 * EPS * _folding_scale(game) * float(np.linalg.norm(Y)) / max(float(np.linalg.norm(X)), 1e-300)
+
+
 def _eigenvalue_shift(game, s, sm, T) -> float:
     """Bauer-Fike's bound ``cond(V) ||B1 dK + B2 dL||_2`` on how far the eigenvalues of the GARE point's
     closed loop (eigenvectors ``V``) move when its gains change from ``s``'s to ``sm``'s, taken back to
@@ -91,11 +109,8 @@ def test_change_of_state_coordinates(game, seed):
     r, rm = assumption_report(game), assumption_report(moved)
     s, sm = r.gare, rm.gare
     assert rm.point == r.point
-    # folding the cross terms rounds Q~ at the size of the terms it sums, eps times _folding_scale, and X*
-    # moves by up to ||Y*|| times that (thorough profile, seed 407811898: ||Q|| = 1.3e7 with S1 = 4.5e3, the
-    # X's 1.26e-8 apart, each 3e-11 from its own folded game's 60-digit solution; that allowance 2.6e-7)
-    folded_X = 10 * EPS * _folding_scale(game) * np.linalg.norm(s.Y) / np.linalg.norm(s.X)
-    assert _rel(sm.X, Ti.T @ s.X @ Ti) < max(1e-8, folded_X)
+    # folding the cross terms rounds Q~, which X* carries (:func:`_folding_accuracy`)
+    assert _rel(sm.X, Ti.T @ s.X @ Ti) < max(1e-8, _folding_accuracy(game, s.X, s.Y))
     assert _rel(sm.K, s.K @ Ti) < 1e-7 and _rel(sm.L, s.L @ Ti) < 1e-7
     # which Tr(dQ~ Y*) carries into the value (thorough profile, seed 993832118: n = 1, L* = 1796 from S2,
     # values 5e-9 apart, both residuals at eps); the fixed bound or that
@@ -191,7 +206,9 @@ def check_scaling(game: LQGame, leader: str, update: str, c: float, P0: np.ndarr
     s, ss = solve_gare(game), solve_gare(scaled)
     # both solutions carry the rounding the GARE's conditioning allows (thorough profile, seed 2532713296:
     # ||A|| = 30, R1 = 0.06 I, both residuals 2e-16, the L's 1.2e-8 apart): fixed bounds or that accuracy
-    acc = _gare_accuracy(game, s)
+    # and the folded state cost's rounding (thorough profile, seed 2855029305: Q = -1.3e7 with S2 = 2947 fold
+    # to a game with X* = 0.54, the X's 8.7e-9 apart; :func:`_folding_accuracy` 4e-7)
+    acc = max(_gare_accuracy(game, s), _folding_accuracy(game, s.X, s.Y))
     assert _rel(ss.X, c * s.X) < max(1e-9, acc)
     # the gains solve with G = R + B'X*B, which amplifies an error in X* by up to its condition number
     # (thorough profile, seed 8984683: cond(G) = 4.1e4, the X's 7.8e-11 apart, the L's 1.2e-8)
@@ -217,7 +234,9 @@ def check_scaling(game: LQGame, leader: str, update: str, c: float, P0: np.ndarr
         drift = max(1e-8 * (1.0 + ia.index / 100.0), 1e4 * EPS * (1.0 + ia.index) * growth[ia.index])
         P, Ps = (ia.L, ib.L) if leader == "L" else (ia.K, ib.K)
         assert np.linalg.norm(Ps - P) <= drift * max(np.linalg.norm(P), 1.0)
-        assert _rel(ib.X, c * ia.X) < drift
+        if not _rel(ib.X, c * ia.X) < drift:  # the folding's rounding, as for X* above (seed 2855029305)
+            folding = _folding_accuracy(game, ia.X, state_matrix(game, ia.K, ia.L))
+            assert _rel(ib.X, c * ia.X) < max(drift, folding)
 
 
 # found by this property: with B2 = 0 the scalar DARE x = a^2 x + q - (abx)^2 / (r + b^2 x) has no real root,

@@ -68,6 +68,13 @@ def test_scaling_where_the_update_amplifies_rounding():
     check_scaling(game, "L", "natural-gradient", 1e-3, start)
 
 
+def test_scaling_where_folding_rounds_the_state_cost():
+    """Thorough profile, seed 2855029305: Q = -1.3e7 and S2 = 2947 fold to a game with X* = 0.54; the scaled
+    and unscaled X* 8.7e-9 apart, beyond the fixed 1e-9, within the folding's rounding (4e-7)."""
+    game = lqgame.load_game(DATA / "scaling_folding_game.json")
+    check_scaling(game, "L", "natural-gradient", 1e-3, np.array([[4544.072525042373]]))
+
+
 def test_hessian_where_two_difference_quotients_agree_by_chance():
     """Thorough profile, seed 3961549032: the second difference 0.8012461, the formula 0.8012485.
 
