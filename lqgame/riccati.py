@@ -412,7 +412,9 @@ def _stalled(step: float, previous: float | None) -> bool:
     return previous is not None and 2.0 * step > previous
 
 
-def _solved_to_floor(A_cl: np.ndarray, A_cl_terms: np.ndarray, M: np.ndarray, M_terms: float, X) -> bool:
+def _solved_to_floor(
+    A_cl: np.ndarray, A_cl_terms: np.ndarray, M: np.ndarray, M_terms: float, X: np.ndarray
+) -> bool:
     """Whether ``X`` solves the Riccati equation to its rounding floor, judged in closed-loop form.
 
     ``A_cl`` and ``M`` are the next Newton step's Stein equation ``X = A_cl' X A_cl + M``, built from the

@@ -77,7 +77,7 @@ def _folding_accuracy(game, X: np.ndarray, Y: np.ndarray) -> float:
     ``Q~`` is rounded at eps times :func:`_folding_scale`, and ``X`` moves by up to ``||Y||`` times that (ten
     times it here). Found by the thorough profile (seed 407811898): ``||Q|| = 1.3e7`` with ``S1 = 4.5e3``,
     two games' ``X*`` 1.26e-8 apart where each was 3e-11 from its own folded game's 60-digit solution; this
-    is 2.6e-7 there."""
+    is 5.8e-6 there."""
     return 10 * EPS * _folding_scale(game) * float(np.linalg.norm(Y)) / max(float(np.linalg.norm(X)), 1e-300)
 
 
