@@ -57,3 +57,7 @@ def budget(n_ci: int) -> settings:
         max_examples=examples(n_ci),
         phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink],
     )
+
+
+#: leader iterations a property affords; the natural-gradient leader may need more (``test_leaders``)
+MAX_ITER = 3000

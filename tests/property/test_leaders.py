@@ -21,7 +21,8 @@ from lqgame.policy import closed_loop
 from lqgame.strategies import admissible_starts, games
 
 from .. import error_model as em
-from .conftest import budget, dims
+from .conftest import MAX_ITER, budget, dims
+from .test_metamorphic import _reached, _sensitivity, check_same_run
 
 UPDATES = ("natural-gradient", "quasi-newton")
 ASSUMPTION = {"L": "a1", "K": "a2"}
@@ -52,10 +53,6 @@ def _min_eig(M: np.ndarray) -> float:
 
 def _policy(it, leader):
     return it.L if leader == "L" else it.K
-
-
-#: leader iterations a property affords; the natural-gradient leader may need more (``_converged_or_slow``)
-MAX_ITER = 3000
 
 
 def _run(game, leader, update, data, **kw):
@@ -341,10 +338,12 @@ def test_with_one_leader_input_natural_gradient_and_quasi_newton_coincide(leader
     ng = solve(game, leader=leader, update="natural-gradient", init=P0, max_iter=MAX_ITER)
     qn = solve(game, leader=leader, update="quasi-newton", init=P0, max_iter=MAX_ITER)
     assert ng.converged and qn.converged
-    assert abs(ng.iterations - qn.iterations) <= 1
-    for a, b in zip(ng.history, qn.history):
-        Pa, Pb = _policy(a, leader), _policy(b, leader)
-        assert np.linalg.norm(Pa - Pb) <= 1e-8 * max(np.linalg.norm(Pb), 1.0)
+    # the same iterates, computed in two ways: their distances agree where they are far above their rounding,
+    # and which iterate first dips below tol itself is decided by rounding where the floor lies near tol (a
+    # thorough draw: both runs reached 1e-8 together, and tol at iterations 7 and 11)
+    assert abs(_reached(ng, 1e-8) - _reached(qn, 1e-8)) <= 1
+    growth = _sensitivity(game, leader, "quasi-newton", P0, qn)
+    check_same_run(game, game, leader, "natural-gradient", ng, qn, 1.0, growth)
 
 
 # Found by the quasi-Newton property (thorough profile): a near-boundary (a1)-only game with an indefinite X*

@@ -31,8 +31,7 @@ from lqgame.linalg import is_stabilizable
 from lqgame.strategies import admissible_starts, games
 
 from .. import error_model as em
-from .conftest import MAX_N, budget, dims
-from .test_leaders import MAX_ITER
+from .conftest import MAX_ITER, MAX_N, budget, dims
 
 
 def _rel(a, b):
@@ -163,7 +162,7 @@ def test_leader_iterates_are_covariant(leader, update, seed, data):
 
 
 def _reached(result, level: float) -> int:
-    """The first iteration whose relative natural gradient is at most ``level`` (the count if none is)."""
+    """The first iteration whose distance to the equilibrium is at most ``level`` (the count if none is)."""
     return next((it.index for it in result.history if it.residual <= level), result.iterations)
 
 
