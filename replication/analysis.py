@@ -1,8 +1,9 @@
 """Helpers the claim modules share: series from a history, iterations to a
 tolerance, estimated order of convergence, asymptotic contraction factor.
 
-All take plain sequences (a ``Result.history`` or lists of floats) and return
-plain Python numbers or lists, ready for a results dict.
+All but :func:`equilibrium` take plain sequences (a ``Result.history`` or lists of floats) and
+return plain Python numbers or lists, ready for a results dict; :func:`equilibrium` sets up
+the benchmark game several claims study.
 """
 
 from __future__ import annotations
@@ -11,7 +12,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from lqgame import O_matrix, examples, solve_gare
+
 __all__ = [
+    "equilibrium",
     "TOL_X",
     "ROUNDING",
     "ALGORITHM",
@@ -25,6 +29,7 @@ __all__ = [
     "percentiles",
     "fmt_float",
     "fmt_rounding",
+    "fmt_power",
 ]
 
 #: the SUMMARY's convergence criterion: ||X_j - X*||_F / ||X*||_F <= TOL_X
@@ -48,6 +53,27 @@ ALGORITHM = {
     "gradient": "plain gradient (L leads)",
     "projected-gradient": "projected nested gradient (Zhang et al.)",
 }
+
+
+def equilibrium(name: str):
+    """A bundled game, its GARE solution and the L-leader's curvature ``O* = O(X*)`` there.
+
+    Parameters
+    ----------
+    name : str
+        A bundled example (:func:`lqgame.examples.load`).
+
+    Returns
+    -------
+    game : lqgame.LQGame
+    gare : lqgame.GARESolution
+    O_star : numpy.ndarray
+        The L-leader's curvature at ``X*`` (:func:`lqgame.O_matrix`), whose eigenvalues set the
+        natural-gradient leader's rates.
+    """
+    game = examples.load(name)
+    gare = solve_gare(game)
+    return game, gare, O_matrix(game, gare.X, "L")
 
 
 def relative_errors(mats: Sequence[np.ndarray], target: np.ndarray) -> list[float]:
@@ -148,9 +174,15 @@ def percentiles(rows: Sequence[Sequence[float]], qs=(10, 50, 90)) -> dict[str, l
 
 
 def fmt_float(x: float | None, digits: int = 4) -> str:
+    """``x`` to ``digits`` significant digits for a table, or ``"—"`` for ``None``."""
     return "—" if x is None else f"{x:.{digits}g}"
 
 
 def fmt_rounding(x: float, level: float = 1e-12, digits: int = 2) -> str:
     """``x`` for a note, or ``"0 (rounding)"`` when ``|x| <= level`` (stable across machines)."""
     return "0 (rounding)" if abs(x) <= level else f"{x:.{digits}g}"
+
+
+def fmt_power(x: float) -> str:
+    """``x`` in the short form of a tolerance: ``1e-6`` rather than Python's ``1e-06``."""
+    return f"{x:g}".replace("e-0", "e-").replace("e+0", "e")
