@@ -40,6 +40,7 @@ import numpy as np
 import lqgame
 from lqgame import systems
 from lqgame.hinf import as_plant, optimal_level, standing_assumptions, synthesize
+from lqgame.hinf.plant import closed_loop
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from hinf_reference import SOLVERS, searching_with
@@ -109,9 +110,9 @@ def _dare(game, X_ref, solver: str) -> dict:
     return {"ok": True, "time": t, "residual": sol.residual, "rel_diff": _rel(sol.X, X_ref)}
 
 
-def _sigma_max_lu(A, B, C, theta: float) -> float:
-    """``sigma_max(C (e^{i theta} I - A)^{-1} B)`` by a dense LU solve (independent of both norm codes)."""
-    G = C @ np.linalg.solve(np.exp(1j * theta) * np.eye(A.shape[0]) - A, B)
+def _sigma_max_lu(A, B, C, D, theta: float) -> float:
+    """``sigma_max(C (e^{i theta} I - A)^{-1} B + D)`` by a dense LU solve (independent of both norms)."""
+    G = C @ np.linalg.solve(np.exp(1j * theta) * np.eye(A.shape[0]) - A, B) + D
     return float(np.linalg.svd(G, compute_uv=False)[0])
 
 
@@ -133,8 +134,8 @@ def row(name: str) -> dict:
         out["search_slicot"] = _search_with(s, "slicot", opt)
     gamma = LEVEL * opt.gamma_hi
     d, t_exact = _timed(lambda: synthesize(s, gamma, bracket=opt))
-    A, B, C = plant.A - plant.Bu @ d.K, plant.Bw, plant.C1 - plant.D12 @ d.K
-    slicot_norm, slicot_freq = control.linfnorm(control.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])), 1.0))
+    A, B, C, D = closed_loop(plant, d.K)
+    slicot_norm, slicot_freq = control.linfnorm(control.ss(A, B, C, D, 1.0))
     out["exact"] = {
         "time": t_exact,
         "converged": d.converged,
@@ -145,8 +146,8 @@ def row(name: str) -> dict:
         ab13dd=float(slicot_norm), ab13dd_frequency=float(slicot_freq), peak=d.norm.peak_frequency
     )
     out["exact"].update(rho=d.spectral_radius, gare_residual=d.test.gare_residual)
-    out["exact"]["lu_at_peak"] = _sigma_max_lu(A, B, C, d.norm.peak_frequency)
-    out["exact"]["lu_at_ab13dd"] = _sigma_max_lu(A, B, C, float(slicot_freq))
+    out["exact"]["lu_at_peak"] = _sigma_max_lu(A, B, C, D, d.norm.peak_frequency)
+    out["exact"]["lu_at_ab13dd"] = _sigma_max_lu(A, B, C, D, float(slicot_freq))
     out["quasi-newton"] = _leader(s, gamma, opt, "quasi-newton")
     if plant.n <= NG_MAX_N:
         out["natural-gradient"] = _leader(s, gamma, opt, "natural-gradient")
@@ -361,8 +362,7 @@ def main(argv=None) -> int:
 
 
 def _meets(name: str) -> bool:
-    s = systems.load(name)
-    return standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11).holds
+    return standing_assumptions(systems.load(name)).holds
 
 
 if __name__ == "__main__":

@@ -6,11 +6,13 @@ Usage::
                            [--tol TOL] [--max-iter N] [--init zero|auto] [--no-check] [--json]
                            [--record FILE.rrd]
     lqgame check GAME.json [--json]
-    lqgame hinf SYSTEM.json [--gamma G | --rtol R] [--method M] [--tol TOL] [--max-iter N] [--json]
+    lqgame hinf SYSTEM.json [--gamma G | --rtol R] [--method M] [--tol TOL] [--max-iter N]
+                            [--state-feedback] [--json]
 
 ``GAME.json`` is a game file (:func:`lqgame.load_game`); ``-`` reads it from
 standard input. ``SYSTEM.json`` is a plant file for ``hinf`` (a JSON object with keys ``A, Bw,
-Bu, C1, D12`` and optional ``D11``, ``dt``, ``name``; documented on the H-infinity page). Exit codes:
+Bu, C1, D12`` and optional ``D11``, ``C2``, ``D21``, ``D22``, ``dt``, ``name``; with ``C2`` and
+``D21`` the design is an output feedback; documented on the H-infinity page). Exit codes:
 
 ===  ===========================================================================
 0    success: ``solve`` converged; ``check``: Assumption 1 holds
@@ -220,18 +222,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_hinf_parser(sub) -> None:
-    """``lqgame hinf SYSTEM.json [--gamma G | --rtol R] [--method M] [--tol] [--max-iter] [--json]``."""
+    """``lqgame hinf SYSTEM.json [--gamma G | --rtol R] [--method M] [--tol] [--max-iter] [--state-feedback]
+    [--json]``."""
     p = sub.add_parser(
         "hinf",
-        help="discrete-time H-infinity state feedback: gamma* and a controller",
-        description="Bracket the optimal H-infinity level gamma* of a plant file and design a state feedback "
-        "u = -K x at a level above it (default 1.1 gamma_hi).",
+        help="discrete-time H-infinity synthesis: gamma* and a controller (state or output feedback)",
+        description="Bracket the optimal H-infinity level gamma* of a plant file and design a controller "
+        "at a level above it (default 1.1 gamma_hi): a state feedback u = -K x, or, when the file has C2 "
+        "and D21, an output feedback x_K+ = A_K x_K + B_K y, u = C_K x_K + D_K y.",
     )
     p.add_argument(
         "system",
         metavar="SYSTEM.json",
-        help="plant file: a JSON object with keys A, Bw, Bu, C1, D12 and optional D11 (zero), dt, name "
-        "('-' reads standard input)",
+        help="plant file: a JSON object with keys A, Bw, Bu, C1, D12 and optional D11 (zero), C2 and D21 "
+        "(the measurement y = C2 x + D21 w + D22 u), D22 (zero), dt, name ('-' reads standard input)",
     )
     level = p.add_mutually_exclusive_group()
     level.add_argument(
@@ -252,6 +256,11 @@ def _add_hinf_parser(sub) -> None:
     p.add_argument("--tol", type=_positive_float, default=1e-10, help="the leader's tolerance per level")
     p.add_argument(
         "--max-iter", type=_positive_int, default=10_000, metavar="N", help="leader updates per level"
+    )
+    p.add_argument(
+        "--state-feedback",
+        action="store_true",
+        help="design a state feedback even when the file has C2 and D21 (they are then ignored)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
 
@@ -601,7 +610,7 @@ def _run_check(args: argparse.Namespace, game: LQGame) -> tuple[int, dict, str]:
 # --------------------------------------------------------------- lqgame hinf
 #: the keys of a plant file: required, then optional
 _SYSTEM_KEYS = ("A", "Bw", "Bu", "C1", "D12")
-_SYSTEM_OPTIONAL = ("D11", "dt", "name")
+_SYSTEM_OPTIONAL = ("D11", "C2", "D21", "D22", "dt", "name")
 #: the level designed for when --gamma is not given, in units of gamma_hi
 HINF_DEFAULT_LEVEL = 1.1
 
@@ -609,7 +618,7 @@ HINF_DEFAULT_LEVEL = 1.1
 def _read_system(path: str, stdin):
     """The plant of a plant file (``-``: standard input), validated; errors name the file and the key."""
     from .errors import InvalidGameError
-    from .hinf import Plant
+    from .hinf import Plant, as_plant
 
     where = "<stdin>" if path == "-" else path
     try:
@@ -639,29 +648,62 @@ def _read_system(path: str, stdin):
         )
         raise InvalidGameError(f"{where}: {what}; expected {', '.join(_SYSTEM_KEYS + _SYSTEM_OPTIONAL)}")
     try:
-        return Plant(**{k: data.get(k) for k in _SYSTEM_KEYS + _SYSTEM_OPTIONAL})
+        return as_plant(Plant(**{k: data.get(k) for k in _SYSTEM_KEYS + _SYSTEM_OPTIONAL}))
     except LQGameError as exc:
         raise type(exc)(f"{where}: {exc}") from None
 
 
-def _design_json(design, opt) -> dict:
-    out = {
+def _bracket_json(opt) -> dict:
+    return {
+        "information": opt.information,
         "gamma_lo": opt.gamma_lo,
         "gamma_hi": opt.gamma_hi,
+        "lo_failed": None if opt.lo_test is None else opt.lo_test.failed,
         "lo_reason": opt.lo_reason,
         "bracket_tests": opt.tests,
         "rtol": opt.rtol,
-        "gamma": design.gamma,
-        "method": design.method,
-        "K": _matrix(design.K),
-        "L": _matrix(design.L),
-        "X": _matrix(design.X),
+    }
+
+
+def _norm_json(design) -> dict:
+    return {
         "hinf_norm": design.hinf_norm,
         "hinf_norm_upper": _num(design.norm.upper),
         "peak_frequency": design.norm.peak_frequency,
         "spectral_radius": design.spectral_radius,
         "converged": design.converged,
         "reason": design.reason,
+    }
+
+
+def _output_design_json(design, opt) -> dict:
+    """``lqgame hinf`` on a plant with a measurement: the bracket, the controller and its certificate."""
+    controller = {
+        "A": _matrix(design.A_K),
+        "B": _matrix(design.B_K),
+        "C": _matrix(design.C_K),
+        "D": _matrix(design.D_K),
+    }
+    conditioning = {k: _num(v) for k, v in design.conditioning.items() if k != "filter"}
+    return {
+        **_bracket_json(opt), "gamma": design.gamma, "method": design.method, "convention": design.convention,
+        "controller": controller, "X": _matrix(design.test.X), "Y": _matrix(design.test.Y),
+        "coupling": design.test.coupling, "conditioning": conditioning, **_norm_json(design),
+    }  # fmt: skip
+
+
+def _design_json(design, opt) -> dict:
+    if opt.information == "output":
+        return _output_design_json(design, opt)
+    out = {
+        **_bracket_json(opt),
+        "gamma": design.gamma,
+        "method": design.method,
+        "convention": design.convention,
+        "K": _matrix(design.K),
+        "L": _matrix(design.L),
+        "X": _matrix(design.X),
+        **_norm_json(design),
     }
     if design.sweep is not None:
         out["K_error"], out["X_error"] = _num(design.K_error), _num(design.X_error)
@@ -672,13 +714,34 @@ def _design_json(design, opt) -> dict:
     return out
 
 
+def _summary_output(design, opt) -> str:
+    worst = max((v for k, v in design.conditioning.items() if k != "filter"), default=1.0)
+    lines = [
+        f"output feedback: gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.tests} level tests, "
+        f"rtol {opt.rtol:g})",
+        f"  at gamma_lo: {opt.lo_reason}",
+        f"design at gamma = {design.gamma:.10g} (central controller): {design.reason}",
+        f"  ||T_zw||_inf = {design.hinf_norm:.10g} at theta = {design.norm.peak_frequency:.6g} rad/sample, "
+        f"rho(closed loop) = {design.spectral_radius:.6g}",
+        f"  rho(X Y) / gamma^2 = {design.test.coupling:.6g}; "
+        f"largest condition number in the formulas {worst:.3g}",
+        f"  controller: {design.convention}",
+    ]
+    for name, M in (("A_K", design.A_K), ("B_K", design.B_K), ("C_K", design.C_K), ("D_K", design.D_K)):
+        lines.append(f"  {name} = {_fmt_matrix(M, ' ' * 8)}")
+    return "\n".join(lines)
+
+
 def _summary_hinf(design, opt) -> str:
+    if opt.information == "output":
+        return _summary_output(design, opt)
     lines = [
         f"gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.tests} level tests, rtol {opt.rtol:g})",
         f"  at gamma_lo: {opt.lo_reason}",
         f"design at gamma = {design.gamma:.10g} ({design.method}): {design.reason}",
         f"  ||T_zw||_inf = {design.hinf_norm:.10g} at theta = {design.norm.peak_frequency:.6g} rad/sample, "
         f"rho(A - Bu K) = {design.spectral_radius:.6g}",
+        f"  convention: {design.convention}",
     ]
     if design.sweep is not None:
         its = [d.iterations for d in design.sweep.levels]
@@ -692,14 +755,23 @@ def _summary_hinf(design, opt) -> str:
 
 
 def _run_hinf(args: argparse.Namespace, stdin) -> tuple[int, dict, str]:
-    """``lqgame hinf``: the bracket of gamma*, then the design at ``--gamma`` (default 1.1 gamma_hi)."""
+    """``lqgame hinf``: the bracket of gamma*, then the design at ``--gamma`` (default 1.1 gamma_hi); output
+    feedback when the plant file has a measurement (``C2``, ``D21``) and ``--state-feedback`` is not given."""
     from .hinf import optimal_level, synthesize
 
     plant = _read_system(args.system, stdin)
-    opt = optimal_level(plant, rtol=1e-6 if args.rtol is None else args.rtol)
+    information = "output" if plant.measured and not args.state_feedback else "state"
+    if information == "output" and args.method != "exact":
+        raise InvalidOptionError(
+            f"--method {args.method}: the leaders design state feedback; the plant file has C2 and D21, so "
+            "the design is the central output-feedback controller (--method exact), or add --state-feedback"
+        )
+    if information == "state" and plant.measured:
+        plant = plant.without_measurement()
+    opt = optimal_level(plant, information=information, rtol=1e-6 if args.rtol is None else args.rtol)
     gamma = HINF_DEFAULT_LEVEL * opt.gamma_hi if args.gamma is None else args.gamma
     extra = {} if args.method == "exact" else {"tol": args.tol, "max_iter": args.max_iter}
-    design = synthesize(plant, gamma, method=args.method, bracket=opt, **extra)
+    design = synthesize(plant, gamma, information=information, method=args.method, bracket=opt, **extra)
     code = EXIT_OK if design.converged and opt.converged else EXIT_NOT_CONVERGED
     return code, _design_json(design, opt), _summary_hinf(design, opt)
 

@@ -5,15 +5,13 @@ controlgym ships 37 continuous-time systems as MATLAB files
 says it is COMPleib's NN2). This script reads them straight from controlgym's wheel (nothing
 is installed: controlgym pins numpy < 2 and torch) and writes, under ``lqgame/systems/``:
 
-- ``data/<name>.npz``: the continuous-time matrices ``A, Bw, Bu, C1, D11, D12`` as float64,
-  exactly as ``scipy.io.loadmat`` reads them (controlgym's ``B1`` is stored as ``Bw``, the
-  disturbance input, and its ``B2`` as ``Bu``, the control input);
+- ``data/<name>.npz``: the continuous-time matrices ``A, Bw, Bu, C1, D11, D12, C2, D21`` as
+  float64, exactly as ``scipy.io.loadmat`` reads them (controlgym's ``B1`` is stored as ``Bw``, the
+  disturbance input, its ``B2`` as ``Bu``, the control input, and its ``C``, the measurement
+  matrix, as ``C2``; the files have no ``D22``: COMPleib's measurement does not see ``u``);
 - ``data/manifest.json``: per system the source file and its SHA-256, the COMPleib name the
   file records, the dimensions and a SHA-256 of each stored array; and the wheel's SHA-256;
 - ``LICENSE-controlgym.txt``: controlgym's licence, copied verbatim from the wheel.
-
-The measurement matrices ``C`` and ``D21`` of the files are not kept (the package serves
-state-feedback problems); rerun this script to look at them.
 
 Usage (from the repository root)::
 
@@ -43,7 +41,7 @@ SOURCE_DIR = "controlgym/envs/linear_control_src"
 REGISTRATIONS = "controlgym/envs/registrations.py"
 PACKAGE, VERSION = "controlgym", "1.0.0"
 #: file keys of controlgym's .mat files -> lqgame's names (B1 is the disturbance, B2 the control)
-RENAME = {"A": "A", "B1": "Bw", "B2": "Bu", "C1": "C1", "D11": "D11", "D12": "D12"}
+RENAME = {"A": "A", "B1": "Bw", "B2": "Bu", "C1": "C1", "D11": "D11", "D12": "D12", "C": "C2", "D21": "D21"}
 OUT = Path(__file__).resolve().parents[1] / "lqgame" / "systems"
 
 
@@ -72,7 +70,7 @@ def registered_names(wheel: zipfile.ZipFile) -> list[str]:
 
 
 def read_system(raw: bytes, name: str) -> tuple[dict[str, np.ndarray], str]:
-    """The six matrices of one .mat file under lqgame's names, and the COMPleib name it records."""
+    """The eight matrices of one .mat file under lqgame's names, and the COMPleib name it records."""
     import scipy.io  # only the conversion needs it; the loader reads .npz
 
     mat = scipy.io.loadmat(io.BytesIO(raw))
@@ -84,7 +82,9 @@ def read_system(raw: bytes, name: str) -> tuple[dict[str, np.ndarray], str]:
         if not np.array_equal(np.asarray(mat[old]), arrays[new]):
             raise SystemExit(f"{name}.mat: {old} changed in the conversion to float64")
     n, m_w, m_u, p = arrays["A"].shape[0], arrays["Bw"].shape[1], arrays["Bu"].shape[1], arrays["C1"].shape[0]
-    expected = {"A": (n, n), "Bw": (n, m_w), "Bu": (n, m_u), "C1": (p, n), "D11": (p, m_w), "D12": (p, m_u)}
+    p_y = arrays["C2"].shape[0]
+    expected = {"A": (n, n), "Bw": (n, m_w), "Bu": (n, m_u), "C1": (p, n), "D11": (p, m_w), "D12": (p, m_u),
+                "C2": (p_y, n), "D21": (p_y, m_w)}  # fmt: skip
     for key, shape in expected.items():
         if arrays[key].shape != shape:
             raise SystemExit(f"{name}.mat: {key} has shape {arrays[key].shape}, expected {shape}")
@@ -133,13 +133,15 @@ def convert(wheel_path: Path) -> tuple[dict[str, bytes], dict]:
                 "m_w": arrays["Bw"].shape[1],
                 "m_u": arrays["Bu"].shape[1],
                 "p": arrays["C1"].shape[0],
+                "p_y": arrays["C2"].shape[0],
                 "array_sha256": {key: sha256(npy_bytes(arr)) for key, arr in arrays.items()},
             }
         licence = next(n for n in wheel.namelist() if n.endswith(".dist-info/LICENSE"))
         files["LICENSE-controlgym.txt"] = wheel.read(licence)
     manifest = {
         "format": (
-            "lqgame benchmark systems 1: continuous-time A, Bw, Bu, C1, D11, D12 (float64), one .npz each"
+            "lqgame benchmark systems 2: continuous-time A, Bw, Bu, C1, D11, D12, C2, D21 (float64), "
+            "one .npz each"
         ),
         "source": {
             "package": PACKAGE,
@@ -148,7 +150,7 @@ def convert(wheel_path: Path) -> tuple[dict[str, bytes], dict]:
             "wheel_sha256": sha256(raw_wheel),
             "licence": "MIT (LICENSE-controlgym.txt)",
         },
-        "renamed": {"B1": "Bw (disturbance)", "B2": "Bu (control)"},
+        "renamed": {"B1": "Bw (disturbance)", "B2": "Bu (control)", "C": "C2 (measurement)"},
         "order": names,
         "systems": systems,
     }

@@ -1,12 +1,13 @@
 """Write the benchmark-systems table of ``docs/systems.md`` from the computed classification.
 
 Everything between the markers ``<!-- systems-table:start -->`` and ``<!-- systems-table:end -->``
-is generated: the table (dimensions and the margin of each standing assumption, by
-:func:`lqgame.hinf.standing.standing_assumptions` on the systems sampled at 0.1 s), the reason
-for each failure, and the closest calls. The rest of the page is prose. A margin at or below
-its test's tolerance is where the test fails; its computed value there is rounding (0 on one
-machine, 1e-16 on another), so the table prints ``≤ tol`` for it, and the reasons the
-tolerance instead of the value: the page holds only what the error model decides. Run from the
+is generated: two tables (dimensions and the margin of each standing assumption, by
+:func:`lqgame.hinf.standing.standing_assumptions` with ``information="output"`` on the systems
+sampled at 0.1 s: the control side, which is state feedback's, and the filter side, which output
+feedback adds), the reason for each failure, and the closest calls. The rest of the page is prose.
+A margin at or below its test's tolerance is where the test fails; its computed value there is
+rounding (0 on one machine, 1e-16 on another), so the table prints ``≤ tol`` for it, and the
+reasons the tolerance instead of the value: the page holds only what the error model decides. Run from the
 repository root (about a second)::
 
     python tools/systems_table.py           # rewrite the table
@@ -32,14 +33,25 @@ CLOSE_PBH, CLOSE_ZERO_DISTANCE = 1e-3, 0.05
 
 
 def compute_reports() -> dict:
+    """The output-feedback report of every system (its control side is the state-feedback report)."""
     from lqgame import systems
     from lqgame.hinf.standing import standing_assumptions
 
-    out = {}
-    for name in systems.names():
-        s = systems.load(name)
-        out[name] = standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11)
-    return out
+    return {name: standing_assumptions(systems.load(name), information="output") for name in systems.names()}
+
+
+def _d11_norm(name: str) -> float:
+    import numpy as np
+
+    from lqgame import systems
+
+    return float(np.linalg.norm(systems.load(name).D11, 2))
+
+
+def _control_failures(r) -> list:
+    from lqgame.hinf.standing import D21_RANK, DETECTABLE, NO_CIRCLE_ZERO_FILTER
+
+    return [f for f in r.failures if f[0] not in (D21_RANK, DETECTABLE, NO_CIRCLE_ZERO_FILTER)]
 
 
 def _num(x: float) -> str:
@@ -74,23 +86,29 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def _row(name: str, entry: dict, r) -> str:
-    fails = ", ".join(f[0] for f in r.failures) or "all hold"
-    cells = [
-        f"`{name}`",
-        entry["compleib"],
-        str(entry["n"]),
-        str(entry["m_w"]),
-        str(entry["m_u"]),
-        str(entry["p"]),
-        f"{r.spectral_radius:.6f}",
-        "0" if r.d11_norm == 0.0 else _num(r.d11_norm),  # exactly 0 only for D11 = 0, on every machine
+def _margins(r) -> list[str]:
+    return [
         _margin(r.d12_rank_margin, r.d12_tol),
         _margin(r.stabilizability_margin, r.pbh_tol),
         _margin(r.unit_circle_zero_margin, r.pbh_tol),
         _margin(r.nearest_zero_distance, r.pbh_tol),
-        fails,
     ]
+
+
+def _row(name: str, entry: dict, r) -> str:
+    """The control side (state feedback): dimensions, rho(A), ||D11||, the three margins."""
+    fails = ", ".join(f[0] for f in _control_failures(r)) or "all hold"
+    d11 = _d11_norm(name)
+    cells = [f"`{name}`", entry["compleib"], *(str(entry[k]) for k in ("n", "m_w", "m_u", "p"))]
+    cells += [f"{r.spectral_radius:.6f}", "0" if d11 == 0.0 else _num(d11), *_margins(r), fails]
+    return "| " + " | ".join(_cell(c) for c in cells) + " |"
+
+
+def _filter_row(name: str, entry: dict, r) -> str:
+    """The filter side (output feedback adds it): the same margins on the transposed plant."""
+    own = r.failures[len(_control_failures(r)) :]
+    cells = [f"`{name}`", str(entry["p_y"]), *_margins(r.filter), ", ".join(f[0] for f in own) or "all hold"]
+    cells.append("yes" if r.holds else "no")
     return "| " + " | ".join(_cell(c) for c in cells) + " |"
 
 
@@ -132,18 +150,44 @@ def render(reports: dict) -> str:
         (
             "| system | COMPleib | n | m_w | m_u | p | ρ(A) | ‖D11‖₂ | σ_min/σ_max(D12) | PBH margin (A, Bu) "
             "| PBH margin, zeros on circle | nearest zero: \\|\\|z\\| − 1\\| "
-            "| standing assumptions that fail |"
+            "| state-feedback assumptions that fail |"
         ),
         "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|",
     ]
-    rows = [_row(name, manifest["systems"][name], r) for name, r in reports.items()]
-    reasons = [
-        f"- `{name}`: {_cell(_stable_reason(why))}" for name, r in reports.items() for _, why in r.failures
+    filter_head = [
+        (
+            "| system | p_y | σ_min/σ_max(D21) | PBH margin (C2, A) | PBH margin, zeros of (A, Bw, C2, D21) "
+            "on circle | nearest zero: \\|\\|z\\| − 1\\| | filter assumptions that fail | output feedback |"
+        ),
+        "|---|--:|--:|--:|--:|--:|---|---|",
     ]
-    held = sum(r.holds for r in reports.values())
-    summary = f"{held} of {len(reports)} systems meet all four standing assumptions."
-    parts = [summary, "", *head, *rows, "", "Why each failure fails:", "", *reasons, ""]
-    parts += ["Closest calls among the decisions that pass:", "", *_close_calls(reports)]
+    entries = manifest["systems"]
+    rows = [_row(name, entries[name], r) for name, r in reports.items()]
+    filter_rows = [_filter_row(name, entries[name], r) for name, r in reports.items()]
+    reasons = [
+        f"- `{name}` ({key}): {_cell(_stable_reason(why))}"
+        for name, r in reports.items()
+        for key, why in r.failures
+    ]
+    state = sum(not _control_failures(r) for r in reports.values())
+    output = sum(r.holds for r in reports.values())
+    summary = (
+        f"{state} of {len(reports)} systems meet the three state-feedback standing assumptions; {output} "
+        "meet the three of the filter as well (output feedback)."
+    )
+    parts = [
+        summary,
+        "",
+        *head,
+        *rows,
+        "",
+        "The filter side (output feedback):",
+        "",
+        *filter_head,
+        *filter_rows,
+    ]
+    parts += ["", "Why each failure fails:", "", *reasons, ""]
+    parts += ["Closest calls among the decisions that pass (control side):", "", *_close_calls(reports)]
     return "\n".join(parts)
 
 

@@ -311,13 +311,27 @@ def _result(lower, theta, upper, iterations, converged, reason) -> HinfNorm:
     )
 
 
-def hinf_norm(A, B, C, D=None, *, rtol: float = 1e-10, max_iter: int = 50) -> HinfNorm:
+def _system_matrices(system) -> tuple:
+    """``(A, B, C, D)`` of a discrete-time system object (``control.StateSpace``, a
+    :class:`~lqgame.hinf.plant.Realization`); a continuous-time one is refused."""
+    dt = getattr(system, "dt", None)
+    if dt is False or (isinstance(dt, (int, float)) and not isinstance(dt, bool) and dt == 0):
+        raise InvalidOptionError(
+            "A: expected a discrete-time system; found dt = 0, a continuous-time system: sample it first "
+            "(e.g. control.sample_system(sys, Ts)), or use control.linfnorm for the continuous-time norm"
+        )
+    return tuple(np.asarray(getattr(system, k), dtype=float) for k in ("A", "B", "C", "D"))
+
+
+def hinf_norm(A, B=None, C=None, D=None, *, rtol: float = 1e-10, max_iter: int = 50) -> HinfNorm:
     """H-infinity norm ``sup_theta sigma_max(C (e^{i theta} I - A)^{-1} B + D)`` of a stable discrete system.
 
     Parameters
     ----------
-    A : (n, n) array_like
-        State matrix; must be Schur (spectral radius below 1).
+    A : (n, n) array_like, or a system
+        State matrix; must be Schur (spectral radius below 1). Or, with ``B``, ``C``, ``D`` omitted,
+        a discrete-time system with attributes ``A, B, C, D`` and ``dt`` (a ``control.StateSpace``
+        with ``dt > 0`` or ``True``, or a :class:`~lqgame.hinf.plant.Realization`): its matrices.
     B : (n, m) array_like
         Input matrix of ``x(k+1) = A x(k) + B w(k)``.
     C : (p, n) array_like
@@ -340,7 +354,7 @@ def hinf_norm(A, B, C, D=None, *, rtol: float = 1e-10, max_iter: int = 50) -> Hi
     InvalidGameError
         A matrix of the wrong shape or with non-finite entries, naming it.
     InvalidOptionError
-        ``rtol`` or ``max_iter`` out of range.
+        ``rtol`` or ``max_iter`` out of range, or a continuous-time system (``dt = 0``).
     NotStabilizingError
         ``A`` is not Schur: the norm is infinite.
 
@@ -367,6 +381,8 @@ def hinf_norm(A, B, C, D=None, *, rtol: float = 1e-10, max_iter: int = 50) -> Hi
     >>> bool(abs(h.norm - 2.0) <= 1e-10 * 2.0), h.peak_frequency, h.upper - h.lower <= 1e-10 * h.upper
     (True, 0.0, True)
     """
+    if B is None and C is None and D is None and hasattr(A, "A") and hasattr(A, "B"):
+        A, B, C, D = _system_matrices(A)
     A, B, C, D = _balanced(*_validated_system(A, B, C, D))
     _check_options(rtol, max_iter)
     response = _FrequencyResponse.of(A, B, C, D)

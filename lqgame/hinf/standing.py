@@ -1,20 +1,24 @@
-"""The standing assumptions of discrete-time H-infinity state-feedback synthesis.
+"""The standing assumptions of discrete-time H-infinity synthesis.
 
-For the plant under state feedback ``u = -K x``,
+For the plant ``x(k+1) = A x + Bw w + Bu u``, ``z = C1 x + D11 w + D12 u``,
+``y = C2 x + D21 w + D22 u`` (:class:`~lqgame.hinf.plant.Plant`), state feedback ``u = -K x`` and
+full information (``u`` from ``x`` and ``w``) rest on three assumptions:
 
-    x(k+1) = A x + Bw w + Bu u,    z = C1 x + D11 w + D12 u,
+1. ``D12`` has full column rank, so that ``D12'D12`` is positive definite;
+2. ``(A, Bu)`` is stabilizable;
+3. no invariant zero of ``(A, Bu, C1, D12)`` lies on the unit circle.
 
-the game route to a controller with ``||T_zw||_inf < gamma`` (lqgame's zero-sum game with
-``R1 = D12'D12``, ``S1 = C1'D12`` and ``R2 = gamma^2 I``) rests on four assumptions:
+Output feedback (``u`` from the measurement ``y`` through a dynamic controller) adds their duals,
+the same tests on the transposed plant (:meth:`~lqgame.hinf.plant.Plant.dual`):
 
-1. ``D11 = 0`` (the game has no direct ``w``-to-``z`` term);
-2. ``D12`` has full column rank, so that ``R1 = D12'D12`` is positive definite;
-3. ``(A, Bu)`` is stabilizable;
-4. no invariant zero of ``(A, Bu, C1, D12)`` lies on the unit circle.
+4. ``D21`` has full row rank;
+5. ``(C2, A)`` is detectable;
+6. no invariant zero of ``(A, Bw, C2, D21)`` lies on the unit circle.
 
+``D11`` may be nonzero (the games of :mod:`lqgame.hinf.plant` absorb it); ``D22`` does not enter.
 :func:`standing_assumptions` measures each and returns a :class:`StandingReport`;
-:func:`require_standing_assumptions` raises :class:`~lqgame.errors.AssumptionError` naming
-the first that fails.
+:func:`require_standing_assumptions` raises :class:`~lqgame.errors.AssumptionError` naming the
+first that fails.
 
 Notes
 -----
@@ -55,12 +59,20 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import AssumptionError, InvalidGameError, InvalidOptionError
-from ..game import as_matrix
+from ..errors import AssumptionError, InvalidOptionError
 from ..linalg import EPS
+from .plant import Plant, as_plant
 
-__all__ = ["StandingReport", "plant_matrices", "require_standing_assumptions", "standing_assumptions"]
+__all__ = [
+    "StandingReport",
+    "require_standing_assumptions",
+    "standing_assumptions",
+    "INFORMATION",
+    "ASSUMPTIONS",
+]
 
+#: the information patterns: state feedback, full information (``x`` and ``w``), output feedback
+INFORMATION = ("state", "full", "output")
 #: default rank tolerances are this many eps times the dimension of the matrix decided on
 RTOL_EPS = 100.0
 #: a computed eigenvalue is trusted to within this many eps times ||A|| times its condition number ...
@@ -72,24 +84,33 @@ CIRCLE_CAP = float(EPS ** (1.0 / 3.0))
 #: Newton steps that move a PBH measure from a computed eigenvalue to its local minimum
 PBH_NEWTON_STEPS = 3
 
-D11_ZERO = "D11 = 0"
 D12_RANK = "D12 full column rank"
 STABILIZABLE = "(A, Bu) stabilizable"
-NO_CIRCLE_ZERO = "no unit-circle zero"
+NO_CIRCLE_ZERO = "no unit-circle zero of (A, Bu, C1, D12)"
+D21_RANK = "D21 full row rank"
+DETECTABLE = "(C2, A) detectable"
+NO_CIRCLE_ZERO_FILTER = "no unit-circle zero of (A, Bw, C2, D21)"
+#: the assumptions in the order they are decided (the last three for output feedback only)
+ASSUMPTIONS = (D12_RANK, STABILIZABLE, NO_CIRCLE_ZERO, D21_RANK, DETECTABLE, NO_CIRCLE_ZERO_FILTER)
 
 
 @dataclass(frozen=True)
 class StandingReport:
     """Which standing assumptions hold, and by how much.
 
+    The fields are those of the control side (assumptions 1-3); for output feedback ``filter``
+    holds the same fields for the transposed plant (assumptions 4-6: there ``d12`` is ``D21'``,
+    stabilizability is the detectability of ``(C2, A)``, and the zeros are those of
+    ``(A, Bw, C2, D21)``).
+
     Attributes
     ----------
-    d11_zero, d12_full_rank, stabilizable : bool
-        Assumptions 1-3.
+    information : {"state", "full", "output"}
+        The information pattern the assumptions were checked for.
+    d12_full_rank, stabilizable : bool
+        Assumptions 1 and 2.
     no_unit_circle_zero : bool or None
-        Assumption 4; None when ``D12`` lacks full column rank (not decided).
-    d11_norm, d11_tol : float
-        ``||D11||_2`` and the threshold it is compared with (``tol ||[C1, D12]||_2``).
+        Assumption 3; None when ``D12`` lacks full column rank (not decided).
     d12_rank_margin, d12_tol : float
         ``sigma_min(D12) / sigma_max(D12)`` (0 when ``D12`` has fewer rows than columns or is
         zero; ``cond(D12'D12)`` is its inverse square) and the threshold.
@@ -112,16 +133,17 @@ class StandingReport:
         ``||nearest_zero| - 1|`` (``inf`` if no zero was found, NaN if not decided).
     pbh_tol : float
         The rank threshold of the PBH measures.
+    filter : StandingReport or None
+        For ``information="output"``: the report of the transposed plant (assumptions 4-6).
     failures : tuple of (str, str)
-        ``(assumption, one-line reason)`` for each assumption that fails, in the order 1-4.
+        ``(assumption, one-line reason)`` for each assumption that fails, in the order of
+        :data:`ASSUMPTIONS` (the filter's included).
     """
 
-    d11_zero: bool
+    information: str
     d12_full_rank: bool
     stabilizable: bool
     no_unit_circle_zero: bool | None
-    d11_norm: float
-    d11_tol: float
     d12_rank_margin: float
     d12_tol: float
     spectral_radius: float
@@ -132,50 +154,13 @@ class StandingReport:
     nearest_zero: complex | None
     nearest_zero_distance: float
     pbh_tol: float
+    filter: StandingReport | None
     failures: tuple[tuple[str, str], ...]
 
     @property
     def holds(self) -> bool:
-        """Whether all four assumptions hold."""
+        """Whether every assumption of the information pattern holds."""
         return not self.failures
-
-
-# ------------------------------------------------------------------------------------ validation
-def plant_matrices(A, Bw, Bu, C1, D12, D11=None) -> tuple[np.ndarray, ...]:
-    """``(A, Bw, Bu, C1, D12, D11)`` as finite real float arrays of consistent shapes (``D11 = None``: zero).
-
-    Raises
-    ------
-    InvalidGameError
-        Naming the matrix that is not finite and real or whose shape does not match, with the
-        shape expected and the shape found.
-    """
-    A = as_matrix("A", A)
-    if A.shape[0] != A.shape[1] or A.shape[0] == 0:
-        raise InvalidGameError(f"A: expected a non-empty square matrix; found shape {A.shape}")
-    n = A.shape[0]
-    Bw, Bu, C1 = as_matrix("Bw", Bw), as_matrix("Bu", Bu), as_matrix("C1", C1)
-    for name, B in (("Bw", Bw), ("Bu", Bu)):
-        if B.shape[0] != n or B.shape[1] == 0:
-            raise InvalidGameError(
-                f"{name}: expected shape ({n}, m) with m >= 1 (A is {n}x{n}); found shape {B.shape}"
-            )
-    if C1.shape[1] != n or C1.shape[0] == 0:
-        raise InvalidGameError(
-            f"C1: expected shape (p, {n}) with p >= 1 (A is {n}x{n}); found shape {C1.shape}"
-        )
-    p, m_w, m_u = C1.shape[0], Bw.shape[1], Bu.shape[1]
-    D12 = as_matrix("D12", D12)
-    if D12.shape != (p, m_u):
-        raise InvalidGameError(
-            f"D12: expected shape ({p}, {m_u}) (C1 has {p} rows, Bu {m_u} columns); found shape {D12.shape}"
-        )
-    D11 = np.zeros((p, m_w)) if D11 is None else as_matrix("D11", D11)
-    if D11.shape != (p, m_w):
-        raise InvalidGameError(
-            f"D11: expected shape ({p}, {m_w}) (C1 has {p} rows, Bw {m_w} columns); found shape {D11.shape}"
-        )
-    return A, Bw, Bu, C1, D12, D11
 
 
 # ----------------------------------------------------------------------------- PBH machinery
@@ -298,106 +283,47 @@ def _fmt(z: complex | None) -> str:
     return f"{z.real:.6g}" if z.imag == 0.0 else f"{z.real:.6g}{z.imag:+.6g}j"
 
 
-def _tolerances(rtol: float | None, n: int, m_w: int, m_u: int, p: int) -> dict[str, float]:
-    """The relative rank tolerances of the D11, D12 and PBH tests (module notes)."""
+def _tolerances(rtol: float | None, n: int, m_u: int, p: int) -> dict[str, float]:
+    """The relative rank tolerances of the D12 and PBH tests (module notes)."""
     if rtol is not None:
         if isinstance(rtol, bool) or not isinstance(rtol, numbers.Real) or not 0.0 < rtol < 1.0:
             raise InvalidOptionError(f"rtol: expected a number in (0, 1) or None; found {rtol!r}")
-        return dict.fromkeys(("d11", "d12", "pbh"), float(rtol))
-    return {
-        "d11": RTOL_EPS * EPS * max(p, m_w),
-        "d12": RTOL_EPS * EPS * max(p, m_u),
-        "pbh": RTOL_EPS * EPS * (n + m_u),
-    }
+        return dict.fromkeys(("d12", "pbh"), float(rtol))
+    return {"d12": RTOL_EPS * EPS * max(p, m_u), "pbh": RTOL_EPS * EPS * (n + m_u)}
 
 
-def _failures(f: dict, shape: tuple[int, int]) -> tuple[tuple[str, str], ...]:
+#: the wording of the three tests on the control side and on the filter side (the transposed plant)
+_WORDS = {
+    "control": (D12_RANK, "D12", STABILIZABLE, "uncontrollable from u", NO_CIRCLE_ZERO, "(A, Bu, C1, D12)"),
+    "filter": (D21_RANK, "D21", DETECTABLE, "unobservable from y", NO_CIRCLE_ZERO_FILTER, "(A, Bw, C2, D21)"),
+}
+
+
+def _failures(f: dict, shape: tuple[int, int], side: str) -> list[tuple[str, str]]:
     """``(assumption, one-line reason)`` for each failed test of the report fields ``f``."""
+    rank, d, stab, lost, zero, system = _WORDS[side]
+    shape = shape if side == "control" else shape[::-1]  # the filter side is decided on D21'
     out = []
-    if not f["d11_zero"]:
-        out.append((D11_ZERO, f"D11 is not zero: ||D11||_2 = {f['d11_norm']:.3g} > {f['d11_tol']:.3g}"))
     if not f["d12_full_rank"]:
-        out.append(
-            (
-                D12_RANK,
-                (
-                    f"D12 ({shape[0]}x{shape[1]}) is rank deficient: "
-                    f"sigma_min/sigma_max = {f['d12_rank_margin']:.3g} <= {f['d12_tol']:.3g}"
-                ),
-            )
-        )
+        out.append((rank, f"{d} ({shape[0]}x{shape[1]}) is rank deficient: sigma_min/sigma_max = "
+                          f"{f['d12_rank_margin']:.3g} <= {f['d12_tol']:.3g}"))  # fmt: skip
     if not f["stabilizable"]:
         mode = f["weakest_mode"]
-        out.append(
-            (
-                STABILIZABLE,
-                (
-                    f"the mode {_fmt(mode)} (|lambda| = {abs(mode):.6g}) is uncontrollable: "
-                    f"PBH measure {f['stabilizability_margin']:.3g} <= {f['pbh_tol']:.3g}"
-                ),
-            )
-        )
+        out.append((stab, f"the mode {_fmt(mode)} (|lambda| = {abs(mode):.6g}) is {lost}: PBH measure "
+                          f"{f['stabilizability_margin']:.3g} <= {f['pbh_tol']:.3g}"))  # fmt: skip
     if f["no_unit_circle_zero"] is False:
         z = f["unit_circle_candidate"]
-        out.append(
-            (
-                NO_CIRCLE_ZERO,
-                (
-                    f"invariant zero at {_fmt(z)} (||z| - 1| = {abs(abs(z) - 1.0):.3g}): "
-                    f"PBH measure {f['unit_circle_zero_margin']:.3g} <= {f['pbh_tol']:.3g}"
-                ),
-            )
-        )
-    return tuple(out)
+        where = f"{_fmt(z)} (||z| - 1| = {abs(abs(z) - 1.0):.3g})"
+        out.append((zero, f"invariant zero of {system} at {where}: PBH measure "
+                          f"{f['unit_circle_zero_margin']:.3g} <= {f['pbh_tol']:.3g}"))  # fmt: skip
+    return out
 
 
-def standing_assumptions(A, Bw, Bu, C1, D12, D11=None, *, rtol: float | None = None) -> StandingReport:
-    """Check the standing assumptions of discrete-time H-infinity state feedback.
-
-    For ``x(k+1) = A x + Bw w + Bu u``, ``z = C1 x + D11 w + D12 u``: ``D11 = 0``, ``D12`` of
-    full column rank, ``(A, Bu)`` stabilizable (``rank [A - lam I, Bu] = n`` for every
-    ``|lam| >= 1``), and ``rank [[A - zI, Bu], [C1, D12]] = n + m_u`` for every ``|z| = 1``.
-    The module notes explain the measures and their tolerances.
-
-    Parameters
-    ----------
-    A : (n, n) array_like
-    Bw : (n, m_w) array_like
-        Disturbance input (only its shape matters here).
-    Bu : (n, m_u) array_like
-        Control input.
-    C1 : (p, n) array_like
-    D12 : (p, m_u) array_like
-    D11 : (p, m_w) array_like, optional
-        Zero when omitted.
-    rtol : float, optional
-        One relative rank tolerance in (0, 1) for all four tests; by default ``100 eps`` times
-        the dimension of the matrix decided on (``max(p, m_w)``, ``max(p, m_u)``, ``n + m_u``).
-
-    Returns
-    -------
-    StandingReport
-
-    Raises
-    ------
-    InvalidGameError
-        If a matrix is not finite and real or its shape does not match (the message names it,
-        with the shape expected and found).
-    InvalidOptionError
-        If ``rtol`` is not in (0, 1).
-
-    Examples
-    --------
-    >>> rep = standing_assumptions(A=[[1.1]], Bw=[[1.0]], Bu=[[1.0]], C1=[[1.0], [0.0]], D12=[[0.0], [1.0]])
-    >>> rep.holds, rep.stabilizability_margin > 0.1
-    (True, True)
-    """
-    A, Bw, Bu, C1, D12, D11 = plant_matrices(A, Bw, Bu, C1, D12, D11)
-    (n, m_u), (p, m_w) = Bu.shape, D11.shape
-    tol = _tolerances(rtol, n, m_w, m_u, p)
-    f: dict = {"d11_norm": float(np.linalg.norm(D11, 2)), "d12_tol": tol["d12"], "pbh_tol": tol["pbh"]}
-    f["d11_tol"] = tol["d11"] * float(np.linalg.norm(np.hstack([C1, D12]), 2))
-    f["d11_zero"] = f["d11_norm"] <= f["d11_tol"]
+def _control_side(A, Bu, C1, D12, rtol, side: str = "control") -> tuple[dict, list]:
+    """The report fields of assumptions 1-3 for ``(A, Bu, C1, D12)``, and the failures worded for ``side``."""
+    (n, m_u), p = Bu.shape, C1.shape[0]
+    tol = _tolerances(rtol, n, m_u, p)
+    f: dict = {"d12_tol": tol["d12"], "pbh_tol": tol["pbh"]}
     s = np.linalg.svd(D12, compute_uv=False)
     f["d12_rank_margin"] = float(s[-1] / s[0]) if p >= m_u and s[0] > 0.0 else 0.0
     f["d12_full_rank"] = f["d12_rank_margin"] > tol["d12"]
@@ -410,24 +336,93 @@ def standing_assumptions(A, Bw, Bu, C1, D12, D11=None, *, rtol: float | None = N
     else:  # the zeros are not isolated by this test: undecided
         f.update(zip(zero_keys, (float("nan"), None, None, float("nan"))))
         f["no_unit_circle_zero"] = None
-    return StandingReport(**f, failures=_failures(f, D12.shape))
+    return f, _failures(f, D12.shape, side)
+
+
+def standing_assumptions(plant, *, information: str = "state", rtol: float | None = None) -> StandingReport:
+    """Check the standing assumptions of discrete-time H-infinity synthesis (module docstring).
+
+    State feedback and full information: ``D12`` of full column rank, ``(A, Bu)`` stabilizable
+    (``rank [A - lam I, Bu] = n`` for every ``|lam| >= 1``), and
+    ``rank [[A - zI, Bu], [C1, D12]] = n + m_u`` for every ``|z| = 1``. Output feedback adds the
+    same on the transposed plant: ``D21`` of full row rank, ``(C2, A)`` detectable and
+    ``rank [[A - zI, Bw], [C2, D21]] = n + p_y`` for every ``|z| = 1``. The module notes explain the
+    measures and their tolerances.
+
+    Parameters
+    ----------
+    plant : Plant or system
+        Anything :func:`~lqgame.hinf.plant.as_plant` reads.
+    information : {"state", "full", "output"}
+        The information pattern; ``"output"`` needs a plant with a measurement (``C2``, ``D21``).
+    rtol : float, optional
+        One relative rank tolerance in (0, 1) for all the tests; by default ``100 eps`` times
+        the dimension of the matrix decided on (``max(p, m_u)``, ``n + m_u``, and their duals).
+
+    Returns
+    -------
+    StandingReport
+
+    Raises
+    ------
+    InvalidGameError
+        A matrix is not finite and real or its shape does not match (named, with the shape
+        expected and found).
+    InvalidOptionError
+        ``rtol`` is not in (0, 1), ``information`` is unknown, or ``"output"`` for a plant without
+        a measurement.
+
+    Examples
+    --------
+    >>> from lqgame.hinf import Plant
+    >>> plant = Plant(A=[[1.1]], Bw=[[1.0]], Bu=[[1.0]], C1=[[1.0], [0.0]], D12=[[0.0], [1.0]])
+    >>> rep = standing_assumptions(plant)
+    >>> rep.holds, rep.stabilizability_margin > 0.1
+    (True, True)
+    """
+    plant = _checked(plant, information)
+    f, failures = _control_side(plant.A, plant.Bu, plant.C1, plant.D12, rtol)
+    dual = None
+    if information == "output":
+        d = plant.dual()
+        g, filter_failures = _control_side(d.A, d.Bu, d.C1, d.D12, rtol, "filter")
+        dual = StandingReport(information="output", **g, filter=None, failures=tuple(filter_failures))
+        failures += filter_failures
+    return StandingReport(information=information, **f, filter=dual, failures=tuple(failures))
+
+
+def _checked(plant, information: str) -> Plant:
+    if information not in INFORMATION:
+        raise InvalidOptionError(
+            f"information: expected one of {', '.join(INFORMATION)}; found {information!r}"
+        )
+    plant = as_plant(plant)
+    if information == "output" and not plant.measured:
+        raise InvalidOptionError(
+            f"information: 'output' needs a plant with a measurement y = C2 x + D21 w + D22 u; {plant!r} has "
+            "no C2 and D21"
+        )
+    return plant
 
 
 def require_standing_assumptions(
-    A, Bw, Bu, C1, D12, D11=None, *, rtol: float | None = None
+    plant, *, information: str = "state", rtol: float | None = None
 ) -> StandingReport:
     """:func:`standing_assumptions`, raising if one fails.
 
     Raises
     ------
     AssumptionError
-        Naming the first assumption that fails (in the order ``D11 = 0``, ``D12`` of full column
-        rank, stabilizability, no unit-circle zero) and the number that decided it.
-    InvalidGameError
+        Naming the first assumption that fails (in the order of :data:`ASSUMPTIONS`) and the number
+        that decided it.
+    InvalidGameError, InvalidOptionError
         As :func:`standing_assumptions`.
     """
-    report = standing_assumptions(A, Bw, Bu, C1, D12, D11, rtol=rtol)
+    report = standing_assumptions(plant, information=information, rtol=rtol)
     if report.failures:
         name, reason = report.failures[0]
-        raise AssumptionError(f"standing assumption '{name}' fails: {reason}")
+        kind = {"state": "state-feedback", "full": "full-information", "output": "output-feedback"}[
+            information
+        ]
+        raise AssumptionError(f"{kind} standing assumption '{name}' fails: {reason}")
     return report

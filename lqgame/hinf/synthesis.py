@@ -38,7 +38,8 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -46,10 +47,22 @@ from .. import validation
 from ..errors import AssumptionError, InvalidOptionError, LQGameError, NotStabilizingError
 from ..results import Iterate, Result
 from ..solve import solve
-from .level import PSD_RTOL, LevelTest, level_test
+from .level import PSD_RTOL, LevelTest, hinf_gains, level_test
 from .norm import HinfNorm
 from .optimal import OptimalLevel, optimal_level
-from .plant import Plant, as_gain, as_plant, check_level, closed_loop_norm, lqr_gain
+from .output import OutputDesign, OutputLevelTest, design_output, output_level_test
+from .plant import (
+    Plant,
+    as_gain,
+    as_plant,
+    check_level,
+    closed_loop,
+    closed_loop_norm,
+    default_information,
+    lqr_gain,
+    realization,
+)
+from .standing import require_standing_assumptions
 
 __all__ = [
     "HinfDesign",
@@ -118,11 +131,35 @@ class HinfDesign:
     K_error: float | None = None
     X_error: float | None = None
     sweep: Continuation | None = None
+    plant: Plant | None = field(default=None, repr=False)
+    convention: str = "u = -K x, w = L x"
 
     @property
     def hinf_norm(self) -> float:
         """``norm.norm``, the closed loop's H-infinity norm."""
         return self.norm.norm
+
+    @property
+    def K_game(self) -> np.ndarray:
+        """The controller in the game's convention ``u1 = K_game x`` (``x+ = A x - B1 u1 - B2 u2``): -K."""
+        return -self.K
+
+    @property
+    def controller(self) -> Any:
+        """The state feedback ``u = -K x`` as a realization (no state, ``D = -K``) with the plant's ``dt``."""
+        n, m = self.plant.n, self.plant.m_u
+        return realization(self.plant, np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), -self.K)
+
+    @property
+    def closed_loop(self) -> Any:
+        """``T_zw`` as a realization ``(A - Bu K, Bw, C1 - D12 K, D11)`` with the plant's ``dt``."""
+        return realization(self.plant, *closed_loop(self.plant, self.K))
+
+    def __repr__(self) -> str:
+        return (
+            f"HinfDesign(gamma={self.gamma:.10g}, method={self.method!r}, "
+            f"||T_zw||_inf={self.hinf_norm:.10g}, converged={self.converged}; {self.convention})"
+        )
 
     @property
     def iterations(self) -> int:
@@ -188,15 +225,16 @@ def _design(plant: Plant, method: str, K, L, X, test: LevelTest, result: Result 
     errors = {} if result is None else {"K_error": _relative(K, test.K), "X_error": _relative(X, test.X)}
     return HinfDesign(
         gamma=gamma, method=method, K=K, L=L, X=X, norm=norm, spectral_radius=rho, converged=converged,
-        reason=reason, test=test, result=result, **errors,
+        reason=reason, test=test, result=result, plant=plant, **errors,
     )  # fmt: skip
 
 
 def _below_optimum(
-    plant: Plant, test: LevelTest, bracket: OptimalLevel | None, tol: float
+    plant: Plant, test: LevelTest | OutputLevelTest, bracket: OptimalLevel | None, tol: float
 ) -> AssumptionError:
     """The error of a level whose test fails, with the bracket of ``gamma*`` (computed if not given)."""
-    bracket = bracket if bracket is not None else optimal_level(plant, tol=tol)
+    if bracket is None:
+        bracket = optimal_level(plant, tol=tol, information=test.information)
     exc = AssumptionError(
         f"gamma = {test.gamma:.10g} is not above the optimal level: the level test fails there "
         f"({test.reason}); gamma* is in [{bracket.gamma_lo:.10g}, {bracket.gamma_hi:.10g}]"
@@ -205,8 +243,15 @@ def _below_optimum(
     return exc
 
 
-def _target_test(plant: Plant, gamma: float, bracket: OptimalLevel | None, tol: float) -> LevelTest:
+def _target_test(
+    plant: Plant, gamma: float, bracket: OptimalLevel | None, tol: float, information: str = "state"
+) -> LevelTest | OutputLevelTest:
     """The test at the requested level, or the :class:`AssumptionError` of a level at or below ``gamma*``."""
+    if bracket is not None and bracket.information != information:
+        raise InvalidOptionError(
+            f"bracket: expected a bracket of the {information} level; found one of the "
+            f"{bracket.information} level"
+        )
     if bracket is not None and gamma <= bracket.gamma_lo:
         exc = AssumptionError(
             f"gamma = {gamma:.10g} is not above gamma_lo = {bracket.gamma_lo:.10g}: gamma* is in "
@@ -214,7 +259,16 @@ def _target_test(plant: Plant, gamma: float, bracket: OptimalLevel | None, tol: 
         )
         exc.bracket = bracket.bracket
         raise exc
-    test = level_test(plant, gamma, tol=tol)
+    if information == "output":
+        test = output_level_test(plant, gamma, tol=tol)
+    else:
+        test = level_test(plant, gamma, tol=tol)
+    if not test.passes and bracket is not None and gamma > bracket.gamma_hi:
+        raise NotStabilizingError(
+            f"the level test fails at gamma = {gamma:.10g} ({test.reason}) although it passes at gamma_hi = "
+            f"{bracket.gamma_hi:.10g} below it: the Riccati equation is not resolved this close to gamma* "
+            "for the rounding of the data; design at a higher level"
+        )
     if not test.passes:
         raise _below_optimum(plant, test, bracket, tol)
     return test
@@ -241,7 +295,8 @@ def _leader_level(plant: Plant, test: LevelTest, K0: np.ndarray, options: tuple,
         plant.game(gamma), leader="K", update=method, init=-K0, check=False, tol=tol, max_iter=max_iter,
         callback=observe,
     )  # fmt: skip
-    return _design(plant, method, -result.K, result.L, result.X, test, result)
+    K, L = hinf_gains(plant, gamma, "state", result.K, result.L)
+    return _design(plant, method, K, L, result.X, test, result)
 
 
 def _first_level(gamma: float, gamma_start, n0: float) -> float:
@@ -369,7 +424,7 @@ def continuation(
     options = _leader_options(method, tol, max_iter, callback)
     approach = validation.open_interval("approach", approach, 0.0, 1.0)
     spec = (approach, validation.positive_integer("max_levels", max_levels), _psd_tol(psd_tol))
-    plant.standing()
+    require_standing_assumptions(plant)
     target = _target_test(plant, gamma, bracket, spec[2])
     K0 = lqr_gain(plant) if init is None else as_gain(plant, init)
     first = _first_level(gamma, gamma_start, _start_norm(plant, K0, init is not None))
@@ -384,36 +439,51 @@ def synthesize(
     plant,
     gamma: float,
     *,
+    information: str | None = None,
     method: str = "exact",
     bracket: OptimalLevel | None = None,
     psd_tol: float = PSD_RTOL,
+    nmeas: int | None = None,
+    ncon: int | None = None,
     **leader_options,
-) -> HinfDesign:
-    """A state-feedback controller with ``||T_zw||_inf < gamma``, for a level ``gamma > gamma*``.
+) -> HinfDesign | OutputDesign:
+    """A controller with ``||T_zw||_inf < gamma``, for a level ``gamma > gamma*``.
 
     Parameters
     ----------
     plant : Plant or system
-        A :class:`~lqgame.hinf.plant.Plant` or an object with attributes ``A, Bw, Bu, C1, D12``.
+        A :class:`~lqgame.hinf.plant.Plant`, an object with attributes ``A, Bw, Bu, C1, D12``, or a
+        discrete-time ``control.StateSpace`` with ``nmeas`` and ``ncon``
+        (:func:`~lqgame.hinf.plant.as_plant`).
     gamma : float
         The level, ``> 0``.
+    information : {"state", "output"}, optional
+        By default ``"output"`` for a StateSpace given with ``nmeas`` and ``ncon``, ``"state"``
+        otherwise. State feedback ``u = -K x`` (an :class:`HinfDesign`) or output feedback
+        ``x_K+ = A_K x_K + B_K y``, ``u = C_K x_K + D_K y`` (an
+        :class:`~lqgame.hinf.output.OutputDesign`: the central controller, returned only when its
+        closed loop is certified, :mod:`lqgame.hinf.output`).
     method : {"exact", "quasi-newton", "natural-gradient"}
         ``"exact"``: the central controller of the certified GARE solution. A leader's update: the
-        K-leader by :func:`continuation` down to ``gamma`` (the design of its last level).
+        K-leader by :func:`continuation` down to ``gamma`` (the design of its last level; state
+        feedback only).
     bracket : OptimalLevel, optional
         A known bracket of ``gamma*``: ``gamma <= gamma_lo`` is then refused without a test.
     psd_tol : float
         The p.s.d. tolerance of the level tests.
+    nmeas, ncon : int, optional
+        The partition of a StateSpace plant (python-control's ``hinfsyn``).
     **leader_options
         For the leaders, the options of :func:`continuation` (``tol``, ``max_iter`` per level,
         ``init``, ``gamma_start``, ``approach``, ``max_levels``, ``callback``).
 
     Returns
     -------
-    HinfDesign
+    HinfDesign or OutputDesign
         ``converged`` only when the method converged and the independent norm is certified below
         ``gamma``. When a sweep stops early, the design of its last level (with that level as
-        ``gamma``) and ``converged=False``.
+        ``gamma``) and ``converged=False``. Its ``controller`` and ``closed_loop`` are realizations
+        with the plant's ``dt`` (``control.StateSpace`` for such a plant).
 
     Raises
     ------
@@ -423,7 +493,9 @@ def synthesize(
     InvalidOptionError
         An option out of range, an unknown method, or leader options with ``method="exact"``.
     NotStabilizingError
-        A leader's sweep failed before its first level was designed.
+        A leader's sweep failed before its first level was designed; for output feedback, the
+        central controller's closed loop is not certified below ``gamma`` (the level is too close
+        to ``gamma*`` for the rounding of its formulas; the message gives their conditioning).
 
     Examples
     --------
@@ -432,18 +504,24 @@ def synthesize(
     >>> d = synthesize(systems.load("toy"), 2.0)
     >>> d.converged, d.hinf_norm < 2.0, d.spectral_radius < 1.0
     (True, True, True)
+    >>> o = synthesize(systems.load("he4"), 3.0, information="output")
+    >>> o.hinf_norm < 3.0, o.spectral_radius < 1.0, o.controller.A.shape
+    (True, True, (8, 8))
     """
-    plant = as_plant(plant)
+    plant = as_plant(plant, nmeas=nmeas, ncon=ncon)
     gamma = check_level(gamma)
-    method = validation.choice("method", method, METHODS)
+    information = default_information(plant, information, ("state", "output"))
+    method = validation.choice("method", method, METHODS if information == "state" else ("exact",))
     tol = _psd_tol(psd_tol)
     if method == "exact":
         if leader_options:
             raise InvalidOptionError(
                 f"{', '.join(sorted(leader_options))}: options of the leaders; method='exact' takes none"
             )
-        plant.standing()
-        test = _target_test(plant, gamma, bracket, tol)
+        require_standing_assumptions(plant, information=information)
+        test = _target_test(plant, gamma, bracket, tol, information)
+        if information == "output":
+            return design_output(plant, test)
         return _design(plant, "exact", test.K, test.L, test.X, test, None)
     sweep = continuation(plant, gamma, method=method, bracket=bracket, psd_tol=tol, **leader_options)
     if sweep.design is None:

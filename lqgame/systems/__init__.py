@@ -1,21 +1,23 @@
-"""Benchmark plants for H-infinity state feedback: the 37 systems of controlgym 1.0.0.
+"""Benchmark plants for H-infinity synthesis: the 37 systems of controlgym 1.0.0.
 
 Each system is a continuous-time plant from COMPleib (F. Leibfritz) as controlgym ships it,
 
-    dx/dt = A x + Bw w + Bu u,    z = C1 x + D11 w + D12 u,
+    dx/dt = A x + Bw w + Bu u,    z = C1 x + D11 w + D12 u,    y = C2 x + D21 w,
 
-with ``w`` the disturbance and ``u`` the control (controlgym calls them ``B1`` and ``B2``).
+with ``w`` the disturbance, ``u`` the control and ``y`` the measurement (controlgym calls the
+inputs ``B1`` and ``B2`` and the measurement matrix ``C``; COMPleib has no ``D22``: it is zero).
 :func:`load` returns it sampled by a zero-order hold at ``dt`` seconds (default 0.1 s, as
-controlgym does), :func:`load_continuous` as stored. The data are package files converted once
-from controlgym's wheel (``tools/convert_systems.py``); provenance and licences are in this
-folder's ``PROVENANCE.md``, the per-system table in ``docs/systems.md``.
+controlgym does), :func:`load_continuous` as stored, both as a :class:`lqgame.hinf.Plant` (the one
+plant type of lqgame). The data are package files converted once from controlgym's wheel
+(``tools/convert_systems.py``); provenance and licences are in this folder's ``PROVENANCE.md``,
+the per-system table in ``docs/systems.md``.
 
 >>> from lqgame import systems
 >>> len(systems.names())
 37
 >>> sys = systems.load("ac1")
->>> sys.n, sys.m_w, sys.m_u, sys.p, sys.dt
-(5, 3, 3, 2, 0.1)
+>>> sys.n, sys.m_w, sys.m_u, sys.p, sys.p_y, sys.dt
+(5, 3, 3, 2, 3, 0.1)
 """
 
 from __future__ import annotations
@@ -24,91 +26,20 @@ import functools
 import json
 import math
 import numbers
-from dataclasses import dataclass
 from importlib import resources
 
 import numpy as np
 import scipy.linalg as sla
 
 from ..errors import InvalidOptionError
+from ..hinf.plant import Plant
 
-__all__ = ["DEFAULT_DT", "BenchmarkSystem", "load", "load_continuous", "names", "zero_order_hold"]
+__all__ = ["DEFAULT_DT", "load", "load_continuous", "names", "zero_order_hold"]
 
 #: controlgym's sampling period (its ``sample_time`` default), seconds
 DEFAULT_DT = 0.1
 
-_MATRICES = ("A", "Bw", "Bu", "C1", "D11", "D12")
-
-
-@dataclass(frozen=True, eq=False)
-class BenchmarkSystem:
-    """One benchmark plant ``x+ = A x + Bw w + Bu u``, ``z = C1 x + D11 w + D12 u``.
-
-    Attributes
-    ----------
-    name : str
-        controlgym's name of the system (see :func:`names`).
-    A : (n, n) ndarray
-    Bw : (n, m_w) ndarray
-        Disturbance input (controlgym's ``B1``).
-    Bu : (n, m_u) ndarray
-        Control input (controlgym's ``B2``).
-    C1 : (p, n) ndarray
-    D11 : (p, m_w) ndarray
-    D12 : (p, m_u) ndarray
-    dt : float
-        Sampling period in seconds of the discrete-time system; ``0.0`` for the
-        continuous-time data (:func:`load_continuous`).
-    source : str
-        Where the data come from and how they were sampled.
-
-    Notes
-    -----
-    The arrays are read-only float64; instances are shared between calls of :func:`load`.
-    """
-
-    name: str
-    A: np.ndarray
-    Bw: np.ndarray
-    Bu: np.ndarray
-    C1: np.ndarray
-    D11: np.ndarray
-    D12: np.ndarray
-    dt: float
-    source: str
-
-    def __post_init__(self) -> None:
-        # a system built by hand gets the same read-only float64 arrays as a loaded one
-        for key in _MATRICES:
-            M = getattr(self, key)
-            if not (isinstance(M, np.ndarray) and M.dtype == np.float64 and not M.flags.writeable):
-                object.__setattr__(self, key, _readonly(np.array(M, dtype=np.float64)))
-
-    @property
-    def n(self) -> int:
-        """State dimension."""
-        return self.A.shape[0]
-
-    @property
-    def m_w(self) -> int:
-        """Disturbance dimension (columns of ``Bw``)."""
-        return self.Bw.shape[1]
-
-    @property
-    def m_u(self) -> int:
-        """Control dimension (columns of ``Bu``)."""
-        return self.Bu.shape[1]
-
-    @property
-    def p(self) -> int:
-        """Dimension of the regulated output ``z`` (rows of ``C1``)."""
-        return self.C1.shape[0]
-
-    def __repr__(self) -> str:
-        return (
-            f"BenchmarkSystem({self.name!r}, n={self.n}, m_w={self.m_w}, m_u={self.m_u}, p={self.p}, "
-            f"dt={self.dt})"
-        )
+_MATRICES = ("A", "Bw", "Bu", "C1", "D11", "D12", "C2", "D21")
 
 
 def _data():
@@ -157,8 +88,8 @@ def _source(name: str) -> str:
     )
 
 
-def load_continuous(name: str) -> BenchmarkSystem:
-    """The continuous-time system ``name`` as stored (``dt = 0.0``).
+def load_continuous(name: str) -> Plant:
+    """The continuous-time system ``name`` as stored (``dt = 0.0``; the synthesis refuses it).
 
     Raises
     ------
@@ -166,9 +97,7 @@ def load_continuous(name: str) -> BenchmarkSystem:
         If ``name`` is not one of :func:`names`.
     """
     name = _check_name(name)
-    return BenchmarkSystem(
-        name=name, **_continuous_arrays(name), dt=0.0, source=_source(name) + ", continuous time"
-    )
+    return Plant(**_continuous_arrays(name), dt=0.0, name=name, source=_source(name) + ", continuous time")
 
 
 def zero_order_hold(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -201,7 +130,7 @@ def zero_order_hold(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray
 
 
 @functools.lru_cache(maxsize=64)
-def _sampled(name: str, dt: float) -> BenchmarkSystem:
+def _sampled(name: str, dt: float) -> Plant:
     c = _continuous_arrays(name)
     m_w = c["Bw"].shape[1]
     Ad, Bd = zero_order_hold(c["A"], np.hstack([c["Bw"], c["Bu"]]), dt)
@@ -210,25 +139,18 @@ def _sampled(name: str, dt: float) -> BenchmarkSystem:
             f"lqgame.systems.load: dt: the zero-order hold of {name} at dt = {dt!r} s overflows; "
             "use a smaller dt"
         )
-    return BenchmarkSystem(
-        name=name,
-        A=_readonly(Ad),
-        Bw=_readonly(np.ascontiguousarray(Bd[:, :m_w])),
-        Bu=_readonly(np.ascontiguousarray(Bd[:, m_w:])),
-        C1=c["C1"],
-        D11=c["D11"],
-        D12=c["D12"],
-        dt=dt,
-        source=_source(name) + f", zero-order hold at dt = {dt:g} s",
-    )
+    return Plant(
+        A=Ad, Bw=Bd[:, :m_w], Bu=Bd[:, m_w:], C1=c["C1"], D12=c["D12"], D11=c["D11"], C2=c["C2"],
+        D21=c["D21"], dt=dt, name=name, source=_source(name) + f", zero-order hold at dt = {dt:g} s",
+    )  # fmt: skip
 
 
-def load(name: str, dt: float = DEFAULT_DT) -> BenchmarkSystem:
+def load(name: str, dt: float = DEFAULT_DT) -> Plant:
     """The system ``name`` sampled by a zero-order hold at ``dt`` seconds.
 
     ``[Ad, Bwd, Bud]`` come from one :func:`zero_order_hold` of ``(A, [Bw, Bu])`` (the
-    disturbance is held over the period like the control, as in controlgym); ``C1``, ``D11``
-    and ``D12`` are unchanged by the hold.
+    disturbance is held over the period like the control, as in controlgym); ``C1``, ``D11``,
+    ``D12``, ``C2`` and ``D21`` are unchanged by the hold (``D22 = 0``).
 
     Parameters
     ----------

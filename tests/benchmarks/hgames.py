@@ -1,7 +1,8 @@
 """The benchmark games of the speed issue: COMPleib's H-infinity games at 1.1 and 2 times their optimal level.
 
 Each system of :mod:`lqgame.systems` that meets the H-infinity standing assumptions
-(:func:`lqgame.hinf.standing.standing_assumptions`; 26 of 37, see ``docs/systems.md``) gives the game
+(:func:`lqgame.hinf.standing.standing_assumptions`) and has ``D11 = 0`` (26 of 37, see
+``docs/systems.md``; with ``D11 != 0`` the game is another, :mod:`lqgame.hinf.plant`) gives the game
 of its state-feedback problem at level ``gamma``: the control minimizes with ``R1 = D12'D12`` and the
 cross term ``S1 = C1'D12``, the disturbance maximizes with ``R2 = gamma^2 I``,
 
@@ -49,11 +50,11 @@ PSD_RTOL = 1e-10
 
 @cache
 def benchmark_systems() -> tuple[str, ...]:
-    """The systems that meet the standing assumptions, in :func:`lqgame.systems.names` order."""
+    """The systems with ``D11 = 0`` that meet the standing assumptions, in the order of ``names()``."""
     out = []
     for name in systems.names():
         s = systems.load(name)
-        if standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11).holds:
+        if not s.D11.any() and standing_assumptions(s).holds:
             out.append(name)
     return tuple(out)
 

@@ -48,8 +48,7 @@ pytest.importorskip("slycot")
 
 @functools.cache
 def _standing(name: str):
-    s = systems.load(name)
-    return standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11)
+    return standing_assumptions(systems.load(name))
 
 
 #: the benchmark systems, split by the standing assumptions as computed (docs/systems.md)
@@ -83,12 +82,12 @@ def issue_test(plant: Plant, gamma: float, tol: float = PSD_RTOL) -> bool:
     )
 
 
-def sigma_max_lu(A, B, C, thetas) -> np.ndarray:
-    """``sigma_max(C (e^{i theta} I - A)^{-1} B)`` by one dense LU solve per frequency."""
+def sigma_max_lu(A, B, C, thetas, D=0.0) -> np.ndarray:
+    """``sigma_max(C (e^{i theta} I - A)^{-1} B + D)`` by one dense LU solve per frequency."""
     n = A.shape[0]
     return np.array(
         [
-            np.linalg.svd(C @ np.linalg.solve(np.exp(1j * t) * np.eye(n) - A, B), compute_uv=False)[0]
+            np.linalg.svd(C @ np.linalg.solve(np.exp(1j * t) * np.eye(n) - A, B) + D, compute_uv=False)[0]
             for t in thetas
         ]
     )
@@ -96,13 +95,13 @@ def sigma_max_lu(A, B, C, thetas) -> np.ndarray:
 
 def check_norm_independently(plant: Plant, K: np.ndarray, norm, gamma: float) -> None:
     """The closed loop's norm: below ``gamma`` by AB13DD, a dense grid below it, sigma_max(peak) equal."""
-    A, B, C = closed_loop(plant, K)
-    slicot, _ = control.linfnorm(control.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])), 1.0))
+    A, B, C, D = closed_loop(plant, K)
+    slicot, _ = control.linfnorm(control.ss(A, B, C, D, 1.0))
     assert slicot < gamma
     assert abs(slicot - norm.norm) <= 1e-7 * norm.norm
     grid = np.concatenate([np.linspace(0, np.pi, 1001), norm.peak_frequency + np.linspace(-1e-3, 1e-3, 101)])
-    assert np.max(sigma_max_lu(A, B, C, grid)) <= norm.upper * (1 + 1e-9)
-    peak = sigma_max_lu(A, B, C, [norm.peak_frequency])[0]
+    assert np.max(sigma_max_lu(A, B, C, grid, D)) <= norm.upper * (1 + 1e-9)
+    peak = sigma_max_lu(A, B, C, [norm.peak_frequency], D)[0]
     assert abs(peak - norm.norm) <= 1e-9 * norm.norm
 
 
@@ -140,10 +139,13 @@ def test_the_lqr_gain_is_the_central_controller_at_a_large_level():
 
 def test_a_benchmark_system_is_read_as_a_plant_and_a_continuous_one_refused():
     p = as_plant(systems.load("toy"))
+    assert p is systems.load("toy")  # one plant type: the bundled systems are Plants
     assert (p.n, p.m_w, p.m_u, p.dt, p.name) == (2, 2, 1, 0.1, "toy")
-    with pytest.raises(InvalidOptionError, match=r"dt: .*continuous-time"):
+    with pytest.raises(
+        InvalidOptionError, match=r"toy: expected a discrete-time system; found dt = 0, a continuous"
+    ):
         as_plant(systems.load_continuous("toy"))
-    with pytest.raises(InvalidOptionError, match=r"dt: .*continuous-time"):
+    with pytest.raises(InvalidOptionError, match=r"dt = 0, a continuous-time system: sample it first"):
         optimal_level(systems.load_continuous("toy"))
 
 
@@ -224,7 +226,7 @@ def test_the_bracket_and_the_design_at_1_1_gamma_star_medium_systems(name):
 
 
 def test_the_split_by_standing_assumptions_covers_every_system():
-    assert len(MEETING) == 26 and set(MEETING) | set(FAILING) == set(systems.names())
+    assert len(MEETING) == 30 and set(MEETING) | set(FAILING) == set(systems.names())
 
 
 @pytest.mark.parametrize("name", FAILING)
@@ -362,8 +364,11 @@ def test_a_start_controller_must_stabilize_and_gamma_start_be_admissible():
         (dict(C1=[[1.0]]), InvalidGameError, r"C1: expected shape \(p, 2\)"),
         (dict(D12=[[1.0]]), InvalidGameError, r"D12: expected shape \(2, 1\)"),
         (dict(A=[[np.nan, 0.0], [0.0, 0.5]]), InvalidGameError, "A: expected finite entries"),
-        (dict(dt=0.0), InvalidOptionError, "dt: .*continuous-time"),
         (dict(dt=-1.0), InvalidOptionError, "dt: expected a sampling period"),
+        (dict(dt="0.1"), InvalidOptionError, "dt: expected a sampling period"),
+        (dict(name=5), InvalidOptionError, "name: expected a string; found int 5"),
+        (dict(C2=[[1.0, 0.0]]), InvalidGameError, "D21: expected with C2"),
+        (dict(C2=[[1.0, 0.0]], D21=[[1.0]]), InvalidGameError, r"D21: expected shape \(1, 2\)"),
     ],
 )
 def test_bad_plants_are_refused_naming_the_argument(kwargs, error, match):
@@ -455,13 +460,7 @@ def test_cli_hinf_with_a_level_and_a_leader(tmp_path):
             _tiny(dt=0),
             [],
             2,
-            "dt: .*continuous",
-        ),
-        (
-            _tiny(D11=[[1.0], [0.0]]),
-            [],
-            3,
-            "D11 = 0",
+            r"<stdin>: plant: expected a discrete-time system; found dt = 0, a continuous",
         ),
         (
             _tiny(B1=1),
@@ -495,8 +494,8 @@ def test_a_failing_test_above_the_lqr_norm_is_a_failure_of_the_gare_route(monkey
     monkeypatch.setattr(
         optimal_module,
         "level_test",
-        lambda plant, gamma, *, tol: synthesis_module.dataclasses.replace(
-            real(plant, gamma, tol=tol), passes=False, failed="gare", reason="made to fail"
+        lambda plant, gamma, **kw: synthesis_module.dataclasses.replace(
+            real(plant, gamma, **kw), passes=False, failed="gare", reason="made to fail"
         ),
     )
     with pytest.raises(NotStabilizingError, match=r"the GARE route failed \(made to fail\)"):

@@ -2,10 +2,10 @@
 
 Every system loads with consistent shapes; the zero-order hold is checked against scipy's
 ``cont2discrete`` (controlgym's own call) and, on ``toy``, against the closed form; the
-classification by the standing assumptions is checked against independent computations
-(entries of D11, numpy's matrix_rank, lqgame.linalg.is_stabilizable, a left-eigenvector PBH
-test on the continuous-time data, SLICOT's AB08ND zeros, and the structure that explains each
-failure).
+classification by the standing assumptions, of state feedback and of output feedback, is checked
+against independent computations (numpy's matrix_rank, lqgame.linalg.is_stabilizable, a
+left-eigenvector PBH test on the continuous-time data, SLICOT's AB08ND zeros, and the structure that
+explains each failure).
 """
 
 from __future__ import annotations
@@ -23,11 +23,13 @@ import pytest
 from scipy.signal import cont2discrete
 
 from lqgame import AssumptionError, InvalidGameError, InvalidOptionError, systems
-from lqgame.hinf import standing
+from lqgame.hinf import Plant, standing
 from lqgame.hinf.standing import (
-    D11_ZERO,
     D12_RANK,
+    D21_RANK,
+    DETECTABLE,
     NO_CIRCLE_ZERO,
+    NO_CIRCLE_ZERO_FILTER,
     STABILIZABLE,
     require_standing_assumptions,
     standing_assumptions,
@@ -37,14 +39,11 @@ from lqgame.linalg import is_stabilizable
 NAMES = systems.names()
 REPO = Path(__file__).resolve().parents[2]
 
-#: what the classification must find. D11, D12 and rea are the issue's list (checked below by
+#: what the classification must find. D12 and rea are the issue's list (checked below by
 #: independent computations); the unit-circle zero of ac2 is this module's finding (z = 1: the
-#: integrator x1 is not seen by z, see test_ac2_has_its_zero_at_one_by_structure)
+#: integrator x1 is not seen by z, see test_ac2_has_its_zero_at_one_by_structure). D11 != 0 (ac3,
+#: he5, he6, je2) is no longer an assumption: the games absorb it (lqgame.hinf.plant).
 EXPECTED_FAILURES = {
-    "ac3": {D11_ZERO},
-    "he5": {D11_ZERO},
-    "he6": {D11_ZERO},
-    "je2": {D11_ZERO},
     "ac1": {D12_RANK},
     "ac6": {D12_RANK},
     "ac8": {D12_RANK},
@@ -55,13 +54,23 @@ EXPECTED_FAILURES = {
 }
 
 
+#: the systems that meet the output-feedback assumptions as well (D21 of full row rank, (C2, A)
+#: detectable, no unit-circle zero of (A, Bw, C2, D21)); checked below by independent computations
+OUTPUT_FEEDBACK = ("ac3", "ac5", "ac9", "cbm", "cdp", "dis2", "he4", "he5", "he6", "je2", "lah")
+
+
+def _std(A, Bw, Bu, C1, D12, D11=None, **kw):
+    return standing_assumptions(Plant(A, Bw, Bu, C1, D12, D11), **kw)
+
+
 @pytest.fixture(scope="module")
 def reports():
-    out = {}
-    for name in NAMES:
-        s = systems.load(name)
-        out[name] = standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11)
-    return out
+    return {name: standing_assumptions(systems.load(name)) for name in NAMES}
+
+
+@pytest.fixture(scope="module")
+def output_reports():
+    return {name: standing_assumptions(systems.load(name), information="output") for name in NAMES}
 
 
 # ------------------------------------------------------------------------------------- loading
@@ -77,14 +86,15 @@ def test_every_system_loads_with_consistent_shapes(name):
         name
     ]
     for s, dt in ((systems.load(name), 0.1), (systems.load_continuous(name), 0.0)):
-        n, m_w, m_u, p = s.n, s.m_w, s.m_u, s.p
-        assert (n, m_w, m_u, p) == (entry["n"], entry["m_w"], entry["m_u"], entry["p"])
-        shapes = {"A": (n, n), "Bw": (n, m_w), "Bu": (n, m_u), "C1": (p, n), "D11": (p, m_w), "D12": (p, m_u)}
+        n, m_w, m_u, p, p_y = s.n, s.m_w, s.m_u, s.p, s.p_y
+        assert (n, m_w, m_u, p, p_y) == (entry["n"], entry["m_w"], entry["m_u"], entry["p"], entry["p_y"])
+        shapes = {"A": (n, n), "Bw": (n, m_w), "Bu": (n, m_u), "C1": (p, n), "D11": (p, m_w), "D12": (p, m_u),
+                  "C2": (p_y, n), "D21": (p_y, m_w), "D22": (p_y, m_u)}  # fmt: skip
         for key, shape in shapes.items():
             M = getattr(s, key)
             assert M.shape == shape and M.dtype == np.float64 and np.all(np.isfinite(M))
             assert not M.flags.writeable
-        assert s.dt == dt and s.name == name
+        assert s.dt == dt and s.name == name and not s.D22.any()
         assert f"COMPleib {entry['compleib']}" in s.source and entry["source_file"] in s.source
     assert systems.load(name) is systems.load(name, dt=0.1)  # cached, shared read-only
 
@@ -113,6 +123,7 @@ def test_zero_order_hold_is_controlgyms_cont2discrete(name):
         and np.array_equal(d.D11, Dd[:, : c.m_w])
         and np.array_equal(d.D12, Dd[:, c.m_w :])
     )
+    assert np.array_equal(d.C2, c.C2) and np.array_equal(d.D21, c.D21)  # the measurement is not held
 
 
 @pytest.mark.parametrize("dt", [0.1, 0.37])
@@ -156,7 +167,6 @@ def test_classification_is_the_expected_one(reports):
 def test_every_decision_is_far_from_its_tolerance(reports):
     """The classification does not hinge on the tolerances: each deciding number is >= 1000x away."""
     for name, r in reports.items():
-        assert r.d11_norm <= r.d11_tol / 1e3 or r.d11_norm >= 1e3 * r.d11_tol, name
         assert r.d12_rank_margin <= r.d12_tol / 1e3 or r.d12_rank_margin >= 1e3 * r.d12_tol, name
         assert r.stabilizability_margin <= r.pbh_tol / 1e3 or r.stabilizability_margin >= 1e3 * r.pbh_tol, (
             name
@@ -166,10 +176,9 @@ def test_every_decision_is_far_from_its_tolerance(reports):
             assert m <= r.pbh_tol / 1e3 or m >= 1e3 * r.pbh_tol, name
 
 
-def test_d11_and_d12_decisions_agree_with_entries_and_numpy_rank(reports):
+def test_d12_decisions_agree_with_numpy_rank(reports):
     for name, rep in reports.items():
         s = systems.load(name)
-        assert rep.d11_zero == (not np.any(s.D11 != 0.0)), name
         assert rep.d12_full_rank == (np.linalg.matrix_rank(s.D12) == s.m_u), name
         assert (rep.no_unit_circle_zero is None) == (not rep.d12_full_rank)
 
@@ -200,8 +209,7 @@ def test_rea_is_unstabilizable_by_structure(reports):
     rep = reports["rea"]
     assert rep.weakest_mode == pytest.approx(np.exp(0.1 * c.A[-1, -1]), rel=1e-12)
     with pytest.raises(AssumptionError, match=r"'\(A, Bu\) stabilizable' fails: the mode 1.06253"):
-        s = systems.load("rea")
-        require_standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11)
+        require_standing_assumptions(systems.load("rea"))
 
 
 def test_ac2_has_its_zero_at_one_by_structure(reports):
@@ -231,18 +239,54 @@ def test_unit_circle_zeros_agree_with_slicot_ab08nd(reports):
         assert on_circle == (not rep.no_unit_circle_zero), name
 
 
+def test_the_output_feedback_classification_agrees_with_independent_tests(reports, output_reports):
+    """The filter side: D21's rank by numpy, (C2, A) detectable by lqgame's unscaled PBH on the transpose,
+    the zeros of (A, Bw, C2, D21) by SLICOT's AB08ND; the control side is the state-feedback report."""
+    slycot = pytest.importorskip("slycot")
+    import scipy.linalg as sla
+
+    assert tuple(n for n, r in output_reports.items() if r.holds) == OUTPUT_FEEDBACK
+    names = {D21_RANK, DETECTABLE, NO_CIRCLE_ZERO_FILTER}
+    for name, rep in output_reports.items():
+        s, f = systems.load(name), rep.filter
+        assert rep.failures[: len(reports[name].failures)] == reports[name].failures, name
+        assert {k for k, _ in rep.failures[len(reports[name].failures) :]} <= names
+        assert f.d12_full_rank == (np.linalg.matrix_rank(s.D21) == s.p_y), name
+        assert f.stabilizable == is_stabilizable(s.A.T, s.C2.T), name
+        if f.d12_full_rank:
+            out = slycot.ab08nd(s.n, s.m_w, s.p_y, s.A, s.Bw, s.C2, s.D21)
+            nu = out[0]
+            zeros = sla.eigvals(out[8][:nu, :nu], out[9][:nu, :nu]) if nu else np.array([])
+            on_circle = np.any(np.abs(np.abs(zeros[np.isfinite(zeros)]) - 1.0) <= 1e-8)
+            assert on_circle == (not f.no_unit_circle_zero), name
+
+
+def test_output_feedback_needs_a_measurement():
+    s = systems.load("he1").without_measurement()
+    with pytest.raises(InvalidOptionError, match="information: 'output' needs a plant with a measurement"):
+        standing_assumptions(s, information="output")
+    with pytest.raises(InvalidOptionError, match="information: expected one of state, full, output"):
+        standing_assumptions(s, information="partial")
+
+
 def test_require_names_the_first_failure_with_its_number():
-    s = systems.load("ac3")
-    with pytest.raises(AssumptionError, match=r"'D11 = 0' fails: D11 is not zero: \|\|D11\|\|_2 = 0.25 >"):
-        require_standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11)
-    s = systems.load("ac1")
-    with pytest.raises(AssumptionError, match=r"'D12 full column rank' fails: D12 \(2x3\) is rank deficient"):
-        require_standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11)
-    s = systems.load("ac2")
-    with pytest.raises(AssumptionError, match=r"'no unit-circle zero' fails: invariant zero at 1 "):
-        require_standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11)
-    s = systems.load("he1")
-    assert require_standing_assumptions(s.A, s.Bw, s.Bu, s.C1, s.D12, s.D11).holds
+    with pytest.raises(
+        AssumptionError,
+        match=r"state-feedback standing assumption 'D12 full column rank' fails: D12 \(2x3\) is rank defi",
+    ):
+        require_standing_assumptions(systems.load("ac1"))
+    with pytest.raises(
+        AssumptionError,
+        match=r"'no unit-circle zero of \(A, Bu, C1, D12\)' fails: invariant zero of \(A, Bu, C1, D12\) at 1",
+    ):
+        require_standing_assumptions(systems.load("ac2"))
+    assert require_standing_assumptions(systems.load("he1")).holds
+    with pytest.raises(
+        AssumptionError,
+        match=r"output-feedback standing assumption 'D21 full row rank' fails: D21 \(1x2\) is rank deficient",
+    ):
+        require_standing_assumptions(systems.load("he1"), information="output")
+    assert require_standing_assumptions(systems.load("ac3"), information="output").holds
 
 
 # --------------------------------------------------------------------------- synthetic systems
@@ -266,18 +310,18 @@ def test_a_defective_uncontrollable_mode_on_the_circle_is_found():
     lam = lam[np.argmin(np.abs(lam - 1.0))]
     a, b = np.linalg.norm(A, 2), np.linalg.norm(Bu, 2)
     at_eigenvalue = np.linalg.svd(np.hstack([(A - lam * np.eye(4)) / a, Bu / b]), compute_uv=False)[-1]
-    rep = standing_assumptions(A, Bu, Bu, C1, D12)
+    rep = _std(A, Bu, Bu, C1, D12)
     assert at_eigenvalue > 1e3 * rep.pbh_tol  # the plain test at the computed eigenvalue would miss it
     assert not rep.stabilizable and rep.stabilizability_margin <= rep.pbh_tol
     assert abs(rep.weakest_mode - 1.0) < 1e-7
     # the same block reached through its second state is controllable
-    rep = standing_assumptions(A, Bu, Q @ np.array([[0.0], [1.0], [1.0], [1.0]]), C1, D12)
+    rep = _std(A, Bu, Q @ np.array([[0.0], [1.0], [1.0], [1.0]]), C1, D12)
     assert rep.stabilizable and rep.stabilizability_margin > 0.1
 
 
 def test_an_uncontrollable_stable_mode_does_not_matter():
     A, C1, D12 = np.diag([0.5, 1.2]), *_state_weight(2)
-    rep = standing_assumptions(A, [[1.0], [1.0]], [[0.0], [1.0]], C1, D12)
+    rep = _std(A, [[1.0], [1.0]], [[0.0], [1.0]], C1, D12)
     assert rep.holds and rep.spectral_radius == pytest.approx(1.2)
 
 
@@ -302,11 +346,11 @@ def _plant_with_zero_pair(theta: float, seed: int, leak: float = 0.0):
 
 def test_a_zero_pair_on_the_circle_is_found_and_a_perturbed_one_is_not():
     A, Bu, C1, D12 = _plant_with_zero_pair(0.3, seed=3)
-    rep = standing_assumptions(A, Bu, Bu, C1, D12)
+    rep = _std(A, Bu, Bu, C1, D12)
     assert rep.no_unit_circle_zero is False and rep.failures[-1][0] == NO_CIRCLE_ZERO
     assert rep.unit_circle_candidate == pytest.approx(np.exp(0.3j), abs=1e-10)
     A, Bu, C1, D12 = _plant_with_zero_pair(0.3, seed=3, leak=1e-3)
-    rep = standing_assumptions(A, Bu, Bu, C1, D12)
+    rep = _std(A, Bu, Bu, C1, D12)
     assert rep.no_unit_circle_zero is True and 1e-6 < rep.unit_circle_zero_margin < 1e-2
 
 
@@ -315,11 +359,11 @@ def test_square_d12_makes_every_eigenvalue_of_a_hat_a_zero():
     rng = np.random.default_rng(11)
     Bu, D12, C1 = rng.standard_normal((3, 2)), rng.standard_normal((2, 2)), rng.standard_normal((2, 3))
     A_hat = _rotation(3, 5) @ np.diag([-1.0, 0.3, 0.6]) @ _rotation(3, 5).T
-    rep = standing_assumptions(A_hat + Bu @ np.linalg.solve(D12, C1), Bu, Bu, C1, D12)
+    rep = _std(A_hat + Bu @ np.linalg.solve(D12, C1), Bu, Bu, C1, D12)
     assert rep.no_unit_circle_zero is False
     assert rep.unit_circle_candidate == pytest.approx(-1.0, abs=1e-12) and rep.nearest_zero_distance < 1e-12
     A_hat = _rotation(3, 5) @ np.diag([-0.9, 0.3, 0.6]) @ _rotation(3, 5).T
-    rep = standing_assumptions(A_hat + Bu @ np.linalg.solve(D12, C1), Bu, Bu, C1, D12)
+    rep = _std(A_hat + Bu @ np.linalg.solve(D12, C1), Bu, Bu, C1, D12)
     assert rep.no_unit_circle_zero is True and rep.nearest_zero_distance == pytest.approx(0.1, abs=1e-12)
 
 
@@ -359,18 +403,20 @@ GOOD = {
             r"D11: expected shape \(3, 1\) \(C1 has 3 rows, Bw 1 columns\); found shape \(3, 2\)",
         ),
         ("A", [[1.0, np.nan], [0.0, 1.0]], r"A: expected finite entries; found nan at index \(0, 1\)"),
+        ("C2", np.ones((1, 2)), r"D21: expected with C2"),
+        ("D22", np.ones((1, 1)), r"D22: given without the measurement matrices"),
         ("Bu", [[1.0], ["x"]], r"Bu: expected a 2-D array of real numbers"),
     ],
 )
 def test_bad_matrices_are_invalid_game_errors_naming_the_argument(key, value, message):
     with pytest.raises(InvalidGameError, match=message):
-        standing_assumptions(**{**GOOD, key: value})
+        Plant(**{**GOOD, key: value})
 
 
 @pytest.mark.parametrize("rtol", [0.0, 1.0, -1e-9, float("nan"), True])
 def test_bad_rtol_is_an_invalid_option(rtol):
     with pytest.raises(InvalidOptionError, match=r"rtol: expected a number in \(0, 1\)"):
-        standing_assumptions(**GOOD, rtol=rtol)
+        standing_assumptions(Plant(**GOOD), rtol=rtol)
 
 
 # ---------------------------------------------------------------------------- docs and examples
@@ -379,7 +425,7 @@ def test_docstring_examples_run():
         assert doctest.testmod(module, optionflags=doctest.ELLIPSIS).failed == 0
 
 
-def test_docs_table_is_the_computed_one(reports):
+def test_docs_table_is_the_computed_one(output_reports):
     """docs/systems.md holds exactly the table tools/systems_table.py renders from these reports."""
     script, page = REPO / "tools" / "systems_table.py", REPO / "docs" / "systems.md"
     if not (script.exists() and page.exists()):
@@ -387,4 +433,4 @@ def test_docs_table_is_the_computed_one(reports):
     spec = importlib.util.spec_from_file_location("systems_table", script)
     table = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(table)
-    assert table.current_table(page.read_text(encoding="utf-8")) == table.render(reports)
+    assert table.current_table(page.read_text(encoding="utf-8")) == table.render(output_reports)

@@ -10,7 +10,9 @@
   split (:func:`game_from_dare`), and the game's Riccati equation certified in ``control.dare``'s
   conventions (:func:`certified_dare`, :func:`dare_game`);
 - :mod:`~lqgame.interop.control.errors`: the error types, lqgame's and (when python-control is
-  loaded) python-control's at once.
+  loaded) python-control's at once;
+- :func:`hinfsyn` (from :mod:`lqgame.interop.hinfsyn`): ``control.hinfsyn``'s call and return values
+  for discrete-time plants, certified discrete-time H-infinity output feedback.
 
 Importing this package does not import python-control; :func:`game_from_statespace` imports it to
 read a ``StateSpace``, and the drop-ins recognize python-control's objects and exception types
@@ -28,9 +30,11 @@ from .games import (
     game_from_dare,
     game_from_statespace,
 )
+from ..hinfsyn import hinfsyn
 from .riccati import DARESolution, dare, solve_dare
 
 __all__ = [
+    "hinfsyn",
     "dare",
     "dlqr",
     "dlqe",
