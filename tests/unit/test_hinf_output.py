@@ -163,6 +163,10 @@ def test_output_feedback_is_never_below_full_information_and_can_be_below_state_
         assert bracket(name, "full").gamma_lo <= bracket(name, "output").gamma_hi, name
     for name in ("ac3", "je2", "he5"):
         assert bracket(name, "output").gamma_hi < bracket(name, "state").gamma_lo, name
+    for name in ("ac3", "je2"):  # D21 square and invertible: the full-information level
+        out, full = bracket(name, "output"), bracket(name, "full")
+        assert out.gamma_lo <= full.gamma_hi and full.gamma_lo <= out.gamma_hi, name
+        assert out.lo_test.failed.startswith("x-"), name
 
 
 def _z_residual(plant: Plant, d: OutputDesign) -> tuple[float, float]:
