@@ -12,9 +12,9 @@ one process with one BLAS thread:
    largest condition number of the matrices its formulas invert;
 3. the level ``hinfsyn`` chooses (the lowest of ``gamma_hi (1 + 1e-4, 1e-3, 1e-2, 0.1)`` whose
    controller is certified) and its certified norm;
-4. SLICOT's SB10DD (slycot) at ``1.0001``, ``1.01``, ``1.1`` and ``2 gamma_hi``: whether it returns a controller,
-   whether its closed loop is certified here (Schur, below the level by AB13DD and by lqgame's norm),
-   and where it is, the relative distance of its controller ``[A_K B_K; C_K D_K]`` and of its
+4. SLICOT's SB10DD (slycot) at ``1.0001``, ``1.01``, ``1.1`` and ``2 gamma_hi``: whether it returns a
+   controller, whether its closed loop is certified here (Schur, below the level by AB13DD and by
+   lqgame's norm), and where it is, the relative distance of its controller ``[A_K B_K; C_K D_K]`` and of its
    closed-loop norm to lqgame's.
 
 Writes ``benchmarks/hinf-output-table.json`` (every number) and ``docs/includes/hinf-output-table.md``
@@ -91,7 +91,7 @@ def _hinfsyn(plant) -> dict:
     from lqgame.interop.hinfsyn import hinfsyn_design
 
     P = _statespace(plant)
-    (d, opt, refused), t = _timed(lambda: hinfsyn_design(P, plant.p_y, plant.m_u))
+    d, opt, refused = hinfsyn_design(P, plant.p_y, plant.m_u)
     return {
         "gamma": d.gamma,
         "factor": d.gamma / opt.gamma_hi,
@@ -170,7 +170,7 @@ def _t(x: float) -> str:
 
 
 def _sb_cell(r: dict) -> str:
-    """One SB10DD run: certified here (✓), returned but not certified (its norm or spectral radius), refused."""
+    """One SB10DD run: certified here (✓), returned but not certified (its norm or ρ), or refused."""
     if not r["returned"]:
         return "refused"
     if not r["certified"]:
@@ -191,7 +191,8 @@ def _row_md(r: dict) -> str:
     sb = " / ".join(_sb_cell(r["sb10dd"][str(f)]) for f in SB10DD_LEVELS)
     cells = [
         f"`{r['name']}`", str(r["n"]), f"{r['m_w']}/{r['m_u']}/{r['p']}/{r['p_y']}",
-        f"{_g(r['state']['gamma_hi'])} ({r['state']['lo_failed']})", f"{_g(r['full']['gamma_hi'])} ({r['full']['lo_failed']})",
+        f"{_g(r['state']['gamma_hi'])} ({r['state']['lo_failed']})",
+        f"{_g(r['full']['gamma_hi'])} ({r['full']['lo_failed']})",
         f"**{_g(o['gamma_hi'])}**{below} ({o['lo_failed']}, {o['tests']} tests, {_t(o['time'])})",
         f"{_g(d['norm'])}; {_g(d['ab13dd'])}", f"{d['rho']:.6f}", f"{d['condition']:.2g}",
         f"{r['hinfsyn']['factor'] - 1:.0e}", sb, _agreement(r),
@@ -210,12 +211,14 @@ def _summary(rows: list[dict]) -> list[str]:
     both = [s for r in rows for s in r["sb10dd"].values() if s.get("certified") and "controller_rel" in s]
     diffs, norms = [s["controller_rel"] for s in both], [s["norm_rel"] for s in both]
     return [
-        f"- Output feedback below state feedback (discrete time: `D_K y` sees `D21 w` at once): {len(below)} of "
-        f"{len(rows)} systems ({', '.join(f'`{n}`' for n in below)}).",
-        f"- Output feedback at the full-information level (the test fails at γ_lo by `X`'s condition, not the "
-        f"coupling): {', '.join(f'`{n}`' for n in equal) or 'none'}.",
-        f"- SB10DD at 1.0001, 1.01, 1.1 and 2 γ_hi ({len(SB10DD_LEVELS) * len(rows)} runs): {len(certified)} closed loops certified here, "
-        f"{len(missed)} returned but not certified ({', '.join(f'`{n}` at {f}' for n, f in missed) or 'none'}), "
+        "- Output feedback below state feedback (discrete time: `D_K y` sees `D21 w` at once): "
+        f"{len(below)} of {len(rows)} systems ({', '.join(f'`{n}`' for n in below)}).",
+        "- Output feedback at the full-information level (the test fails at γ_lo by `X`'s condition, "
+        "not the coupling):"
+        f" {', '.join(f'`{n}`' for n in equal) or 'none'}.",
+        f"- SB10DD at 1.0001, 1.01, 1.1 and 2 γ_hi ({len(SB10DD_LEVELS) * len(rows)} runs): "
+        f"{len(certified)} closed loops certified here, {len(missed)} returned but not certified "
+        f"({', '.join(f'`{n}` at {f}' for n, f in missed) or 'none'}), "
         f"{len(refused)} refused by SB10DD ({', '.join(f'`{n}` at {f}' for n, f in refused) or 'none'}).",
         f"- Where SB10DD's closed loop is certified, its controller is within {max(diffs):.1e} of lqgame's "
         f"(relative, median {np.median(diffs):.1e}) and its closed-loop norm within {max(norms):.1e} "
@@ -225,14 +228,16 @@ def _summary(rows: list[dict]) -> list[str]:
 
 def markdown(rows: list[dict], meta: dict) -> str:
     head = [
-        "<!-- Written by benchmarks/hinf_output_table.py from benchmarks/hinf-output-table.json; do not edit. -->",
+        "<!-- Written by benchmarks/hinf_output_table.py from benchmarks/hinf-output-table.json; "
+        "do not edit. -->",
         "",
         f"Generated {meta['date']} at commit {meta['commit']} on {meta['machine']}, Python {meta['python']} "
         f"(one BLAS thread). Whole run {meta['seconds']:.0f} s.",
         "",
-        "| system | n | m_w/m_u/p/p_y | state feedback γ_hi (γ_lo fails by) | full information | **output feedback** "
-        "γ_hi (γ_lo fails by, tests, time) | ‖T_zw‖∞ at 1.1 γ_hi (lqgame; AB13DD) | ρ(closed loop) | largest "
-        "cond. | `hinfsyn` level − 1 (× γ_hi) | SB10DD at 1.0001 / 1.01 / 1.1 / 2 γ_hi certified here | "
+        "| system | n | m_w/m_u/p/p_y | state feedback γ_hi (γ_lo fails by) | full information | "
+        "**output feedback** γ_hi (γ_lo fails by, tests, time) | ‖T_zw‖∞ at 1.1 γ_hi (lqgame; AB13DD) | "
+        "ρ(closed loop) | largest cond. | `hinfsyn` level − 1 (× γ_hi) | "
+        "SB10DD at 1.0001 / 1.01 / 1.1 / 2 γ_hi certified here | "
         "SB10DD − lqgame where certified (controller; norm) |",
         "|---|--:|---|--:|--:|--:|--:|--:|--:|--:|---|--:|",
     ]

@@ -262,8 +262,10 @@ def markdown(rows: list[dict], meta: dict) -> str:
     lines += [
         "",
         "**Agreement at γ = 1.1 γ_hi** with scipy's `solve_discrete_are(A, B, Q, R, s=S)` and SLICOT's "
-        "`control.dare(..., method='slycot')` on the stacked GARE (`B = [Bu, Bw]`, `R = blkdiag(D12'D12, "
-        "−γ²I)`, `S = [C1'D12, 0]`): each solution's relative GARE residual and its distance "
+        "`control.dare(..., method='slycot')` on the stacked GARE of `plant.game(γ)` (with `D11 = 0`: "
+        "`B = [Bu, Bw]`, `R = blkdiag(D12'D12, −γ²I)`, `S = [C1'D12, 0]`; with `D11 ≠ 0` the game's "
+        "`B1`, `R1`, `R2`, `S1`, `S2` of `lqgame.hinf.plant`): each solution's relative GARE residual and "
+        "its distance "
         "‖X − X_lqgame‖/‖X_lqgame‖; a solution counts only if it is stabilizing with residual ≤ 1e-8.",
         "",
         "| system | lqgame residual | scipy: residual; distance | SLICOT: residual; distance | verdict |",

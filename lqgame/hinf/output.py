@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 
 from ..assumption import MARGIN_RTOL
-from ..errors import NotStabilizingError
+from ..errors import InvalidOptionError, NotStabilizingError
 from ..linalg import EPS, min_eig, symmetrize
 from .level import PSD_RTOL, LevelTest, level_test
 from .norm import HinfNorm, hinf_norm
@@ -296,15 +296,16 @@ def central_controller(
         W = np.eye(plant.n) - Y @ X / gamma**2
         Z = symmetrize(np.linalg.solve(W, Y)) / gamma**2
         J, H, f = _filter_gains(t, Z, plant.m_u)
+        DK = -np.linalg.solve(t["Vu"], J)
+        CK = -np.linalg.solve(t["Vu"], t["Cq"] - J @ t["Cy"])
+        AK, BK = t["At"] - H @ t["Cy"] + plant.Bu @ CK, H + plant.Bu @ DK
+        K, shift = _loop_shift(plant, AK, BK, CK, DK)
     except np.linalg.LinAlgError as exc:
         raise NotStabilizingError(
             f"the central controller at gamma = {gamma:.10g} cannot be formed ({exc}): the level is too "
-            "close to the optimal one for the rounding of the data; design at a higher level"
+            "close to the optimal one for the rounding of the data (or I + D_K D22 is singular, an ill-posed "
+            "loop); design at a higher level"
         ) from None
-    DK = -np.linalg.solve(t["Vu"], J)
-    CK = -np.linalg.solve(t["Vu"], t["Cq"] - J @ t["Cy"])
-    AK, BK = t["At"] - H @ t["Cy"] + plant.Bu @ CK, H + plant.Bu @ DK
-    K, shift = _loop_shift(plant, AK, BK, CK, DK)
     cond = {**t["cond"], "I - Y X / gamma^2": _cond(W), "S_yy": f["S_yy"], "I + D_K D22": shift}
     return K, {**cond, "filter": f["conditions"]}, Z
 
@@ -314,8 +315,16 @@ def output_closed_loop(plant: Plant, AK, BK, CK, DK) -> tuple[np.ndarray, ...]:
 
     With ``Om = (I - D_K D22)^{-1}`` (the loop is well posed when it exists), state ``(x, x_K)``:
     ``u = Om (C_K x_K + D_K C2 x + D_K D21 w)`` and ``y = C2 x + D21 w + D22 u``.
+
+    Raises
+    ------
+    InvalidOptionError
+        ``I - D_K D22`` is singular (an ill-posed loop).
     """
-    Om = np.linalg.inv(np.eye(plant.m_u) - DK @ plant.D22)
+    try:
+        Om = np.linalg.inv(np.eye(plant.m_u) - DK @ plant.D22)
+    except np.linalg.LinAlgError:
+        raise InvalidOptionError("D_K: the loop is ill posed: I - D_K D22 is singular") from None
     Ot = np.eye(plant.p_y) + plant.D22 @ Om @ DK  # = (I - D22 D_K)^{-1}
     A = np.block([[plant.A + plant.Bu @ Om @ DK @ plant.C2, plant.Bu @ Om @ CK],
                   [BK @ Ot @ plant.C2, AK + BK @ plant.D22 @ Om @ CK]])  # fmt: skip
@@ -400,7 +409,10 @@ def design_output(plant: Plant, test: OutputLevelTest) -> OutputDesign:
     """
     gamma = test.gamma
     K, conditioning, Z = central_controller(plant, test)
-    A, B, C, D = output_closed_loop(plant, *K)
+    try:
+        A, B, C, D = output_closed_loop(plant, *K)
+    except InvalidOptionError as exc:
+        raise NotStabilizingError(f"the central controller at gamma = {gamma:.10g}: {exc}") from None
     rho = float(np.max(np.abs(np.linalg.eigvals(A))))
     worst = max((v for k, v in conditioning.items() if k != "filter"), default=1.0)
     where = f"gamma = {gamma:.10g}, largest condition number of the formulas {worst:.3g}"
