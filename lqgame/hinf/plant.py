@@ -411,7 +411,7 @@ def _from_statespace(sys: Any, nmeas, ncon) -> Plant:
             f"plant: expected a discrete-time StateSpace (dt > 0 or True); found dt = {found}: discretize it "
             "first, e.g. control.sample_system(P, Ts) (zero-order hold)"
         )
-    A, B, C, D = (np.asarray(getattr(sys, k), dtype=float) for k in ("A", "B", "C", "D"))
+    A, B, C, D = (as_matrix(k, getattr(sys, k)) for k in ("A", "B", "C", "D"))
     m, p = B.shape[1], C.shape[0]
     if nmeas is None or ncon is None:
         raise InvalidOptionError(

@@ -35,7 +35,9 @@ from lqgame.hinf.optimal import markov_lower_bound
 from lqgame.hinf.output import OUTPUT_CONDITIONS, output_closed_loop
 from lqgame.hinf.plant import closed_loop
 from lqgame.interop.control import hinfsyn
-from lqgame.linalg import EPS, solve_value_lyapunov
+from lqgame.linalg import EPS
+
+from .. import error_model as em
 
 control = pytest.importorskip("control")
 slycot = pytest.importorskip("slycot")
@@ -274,37 +276,22 @@ def _sb10dd(plant: Plant, gamma: float):
     return out[1:5], out[5]
 
 
-def _fi_residual(plant: Plant, gamma: float, X: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
-    """The full-information DARE's residual at ``X``, the size of its terms, and its closed loop ``A + B F``."""
-    mw = plant.m_w
-    B, D1 = np.hstack([plant.Bw, plant.Bu]), np.hstack([plant.D11, plant.D12])
-    R = D1.T @ D1 + B.T @ X @ B
-    R[:mw, :mw] -= gamma**2 * np.eye(mw)
-    N = B.T @ X @ plant.A + D1.T @ plant.C1
-    F = -np.linalg.solve(R, N)
-    AXA, NRN = plant.A.T @ X @ plant.A, N.T @ np.linalg.solve(R, N)
-    res = AXA + plant.C1.T @ plant.C1 - NRN - X
-    terms = np.linalg.norm(AXA, 2) + np.linalg.norm(plant.C1, 2) ** 2 + np.linalg.norm(NRN, 2) + np.linalg.norm(X, 2)
-    return res, float(terms), plant.A + B @ F
-
-
 @pytest.mark.parametrize("name", ("he4", "ac5", "dis2"))
 @pytest.mark.parametrize("factor", (1.1, 1.5, 2.0))
 def test_sb10dd_at_fixed_levels_is_certified_here_and_agrees(name, factor):
     """SB10DD's controller at the level: its closed loop Schur and below the level by AB13DD and lqgame's norm;
-    its X and lqgame's agree within the residuals' forward error bound ||P|| (||Res_1|| + ||Res_2||), P the
-    Stein solution of the closed loop (the DARE's derivative at X); the two controllers reach the level."""
+    its X and lqgame's agree within the sum of their forward-error bounds (tests.error_model.gare_error: the
+    closed loop's Stein conditioning times each solution's residual in the full-information game); the two
+    controllers reach the level."""
     plant = systems.load(name)
     gamma = factor * bracket(name, "output").gamma_hi
     d = synthesize(plant, gamma, information="output")
     K, X_sb = _sb10dd(plant, gamma)
     A, B, C, D = output_closed_loop(plant, *K)
     certify(A, B, C, D, hinf_norm(A, B, C, D), gamma)
-    res_lq, terms, A_cl = _fi_residual(plant, gamma, d.test.X)
-    res_sb, _, _ = _fi_residual(plant, gamma, X_sb)
-    P = solve_value_lyapunov(A_cl, np.eye(plant.n))
-    rounding = 8 * plant.n * EPS * terms  # evaluating each residual sums products of n terms
-    bound = np.linalg.norm(P, 2) * (np.linalg.norm(res_lq, 2) + np.linalg.norm(res_sb, 2) + 2 * rounding)
+    game = plant.full_information_game(gamma)
+    bound = em.gare_error(game, d.test.X) + em.gare_error(game, 0.5 * (X_sb + X_sb.T))
+    assert em.resolvable(bound, np.linalg.norm(d.test.X, 2))
     assert np.linalg.norm(X_sb - d.test.X, 2) <= bound
 
 
