@@ -60,12 +60,15 @@ def ab13dd(A, B, C, D) -> float:
 def sigma_max_lu(A, B, C, D, thetas) -> np.ndarray:
     n = A.shape[0]
     return np.array(
-        [np.linalg.svd(C @ np.linalg.solve(np.exp(1j * t) * np.eye(n) - A, B) + D, compute_uv=False)[0] for t in thetas]
+        [
+            np.linalg.svd(C @ np.linalg.solve(np.exp(1j * t) * np.eye(n) - A, B) + D, compute_uv=False)[0]
+            for t in thetas
+        ]
     )
 
 
 def certify(A, B, C, D, norm, gamma: float) -> None:
-    """Schur, below ``gamma`` by AB13DD, AB13DD and lqgame's norm agree, a dense grid stays below the bound."""
+    """Schur, below ``gamma`` by AB13DD, AB13DD and lqgame's norm agree, a dense grid below the bound."""
     assert np.max(np.abs(np.linalg.eigvals(A))) < 1
     slicot = ab13dd(A, B, C, D)
     assert slicot < gamma and norm.upper < gamma
@@ -89,7 +92,7 @@ def test_state_feedback_with_d11_brackets_and_designs(name):
 
 @pytest.mark.parametrize("name", D11_SYSTEMS)
 def test_d11_signs_by_simulation(name):
-    """u = -K x, w = L x: X is the sum of ||C1 x + D11 w + D12 u||^2 - gamma^2 ||w||^2 along the trajectory."""
+    """u = -K x, w = L x: X is the sum of ||C1 x + D11 w + D12 u||^2 - gamma^2 ||w||^2 along a trajectory."""
     plant = systems.load(name)
     gamma = 1.5 * bracket(name, "state").gamma_hi
     d = synthesize(plant, gamma)
@@ -117,7 +120,7 @@ def test_a_level_below_the_norm_of_d11_fails_without_a_riccati_equation():
 
 # ------------------------------------------------------------------------------------ full information
 def _full_information_loop(plant: Plant, gamma: float, X: np.ndarray):
-    """The full-information controller ``u = -R_uu^{-1}(N_u x + R_uw w)`` and its closed loop from ``w`` to ``z``."""
+    """The full-information controller ``u = -R_uu^{-1}(N_u x + R_uw w)`` and its closed loop (w to z)."""
     mw = plant.m_w
     B, D1 = np.hstack([plant.Bw, plant.Bu]), np.hstack([plant.D11, plant.D12])
     R = D1.T @ D1 + B.T @ X @ B
@@ -125,7 +128,12 @@ def _full_information_loop(plant: Plant, gamma: float, X: np.ndarray):
     N = B.T @ X @ plant.A + D1.T @ plant.C1
     Fx = -np.linalg.solve(R[mw:, mw:], N[mw:])
     Fw = -np.linalg.solve(R[mw:, mw:], R[mw:, :mw])
-    return plant.A + plant.Bu @ Fx, plant.Bw + plant.Bu @ Fw, plant.C1 + plant.D12 @ Fx, plant.D11 + plant.D12 @ Fw
+    return (
+        plant.A + plant.Bu @ Fx,
+        plant.Bw + plant.Bu @ Fw,
+        plant.C1 + plant.D12 @ Fx,
+        plant.D11 + plant.D12 @ Fw,
+    )
 
 
 @pytest.mark.parametrize("name", ("he4", "ac3", "ac5"))
@@ -139,7 +147,9 @@ def test_the_full_information_level_is_certified_by_its_controller(name):
     t = level_test(plant, gamma, information="full")
     A, B, C, D = _full_information_loop(plant, gamma, t.X)
     certify(A, B, C, D, hinf_norm(A, B, C, D), gamma)
-    assert full.gamma_lo <= bracket(name, "state").gamma_hi and full.gamma_lo <= bracket(name, "output").gamma_hi
+    assert (
+        full.gamma_lo <= bracket(name, "state").gamma_hi and full.gamma_lo <= bracket(name, "output").gamma_hi
+    )
 
 
 # ------------------------------------------------------------------------------------- output feedback
@@ -227,7 +237,7 @@ def test_a_closed_loop_the_norm_says_misses_the_level_is_never_returned(monkeypa
 
 def _random_plant(seed: int, with_d22: bool) -> Plant:
     rng = np.random.default_rng(seed)
-    n, mw, mu, p, py = 3, 3, 1, 2, 2
+    n, mu, py = 3, 1, 2
     A = rng.standard_normal((n, n))
     A *= 1.05 / np.max(np.abs(np.linalg.eigvals(A)))  # unstable, so the controller matters
     C1 = np.vstack([rng.standard_normal((1, n)), np.zeros((1, n))])
@@ -263,8 +273,13 @@ def test_the_closed_loop_with_d22_is_the_simulated_one_and_the_loop_shift_keeps_
     d0 = synthesize(zero, gamma, information="output")
     A0, B0, C0, D0 = output_closed_loop(zero, d0.A_K, d0.B_K, d0.C_K, d0.D_K)
     thetas = np.linspace(0.0, np.pi, 7)
-    got, ref = (np.array([C_ @ np.linalg.solve(np.exp(1j * t) * np.eye(len(A_)) - A_, B_) + D_ for t in thetas])
-                for A_, B_, C_, D_ in ((A, B, C, D), (A0, B0, C0, D0)))  # fmt: skip
+
+    def response(A_, B_, C_, D_):
+        return np.array(
+            [C_ @ np.linalg.solve(np.exp(1j * t) * np.eye(len(A_)) - A_, B_) + D_ for t in thetas]
+        )
+
+    got, ref = response(A, B, C, D), response(A0, B0, C0, D0)
     assert np.max(np.abs(got - ref)) <= 1e-9 * np.max(np.abs(ref))
 
 
@@ -279,7 +294,7 @@ def _sb10dd(plant: Plant, gamma: float):
 @pytest.mark.parametrize("name", ("he4", "ac5", "dis2"))
 @pytest.mark.parametrize("factor", (1.1, 1.5, 2.0))
 def test_sb10dd_at_fixed_levels_is_certified_here_and_agrees(name, factor):
-    """SB10DD's controller at the level: its closed loop Schur and below the level by AB13DD and lqgame's norm;
+    """SB10DD's controller at the level: its closed loop Schur, below the level by AB13DD and lqgame's norm;
     its X and lqgame's agree within the sum of their forward-error bounds (tests.error_model.gare_error: the
     closed loop's Stein conditioning times each solution's residual in the full-information game); the two
     controllers reach the level."""

@@ -1,4 +1,4 @@
-"""The docs' output-feedback table is the rendering of its committed numbers, and those keep the theory's order.
+"""The docs' output-feedback table renders its committed numbers, and those keep the theory's order.
 
 ``benchmarks/hinf_output_table.py`` computes ``benchmarks/hinf-output-table.json`` and renders
 ``docs/includes/hinf-output-table.md`` (included by ``docs/hinf.md``); rerunning it takes about ten
@@ -46,7 +46,9 @@ def test_the_page_is_the_rendering_of_the_committed_numbers(data):
 
 
 def test_the_table_covers_the_systems_that_meet_the_output_feedback_assumptions(data):
-    expected = [n for n in systems.names() if standing_assumptions(systems.load(n), information="output").holds]
+    expected = [
+        n for n in systems.names() if standing_assumptions(systems.load(n), information="output").holds
+    ]
     assert [r["name"] for r in data["rows"]] == expected
 
 
