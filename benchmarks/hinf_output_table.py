@@ -87,17 +87,19 @@ def _design(plant, gamma: float) -> dict:
     }  # fmt: skip
 
 
-def _hinfsyn(plant) -> dict:
+def _hinfsyn(plant) -> tuple[dict, object]:
+    """The level hinfsyn chooses and its certified norm; and its design (reused for SB10DD at that level)."""
     from lqgame.interop.hinfsyn import hinfsyn_design
 
     P = _statespace(plant)
     d, opt, refused = hinfsyn_design(P, plant.p_y, plant.m_u)
-    return {
+    row = {
         "gamma": d.gamma,
         "factor": d.gamma / opt.gamma_hi,
         "norm_upper": d.norm.upper,
         "refused": len(refused),
     }
+    return row, d
 
 
 def _statespace(plant):
@@ -147,11 +149,17 @@ def row(name: str) -> dict:
         out[information] = _bracket(plant, information)
     hi = out["output"]["gamma_hi"]
     design = _design(plant, LEVEL * hi)
-    out["hinfsyn"] = _hinfsyn(plant)
+    out["hinfsyn"], chosen = _hinfsyn(plant)
     out["sb10dd"] = {}
     for factor in SB10DD_LEVELS:
         try:
-            ours = design if factor == LEVEL else _design(plant, factor * hi)
+            if factor == LEVEL:
+                ours = design
+            elif chosen.gamma == factor * hi:  # hinfsyn's design is the one at this level
+                K = np.block([[chosen.A_K, chosen.B_K], [chosen.C_K, chosen.D_K]])
+                ours = {"norm": chosen.hinf_norm, "controller": K}
+            else:
+                ours = _design(plant, factor * hi)
         except LQGameError as exc:  # lqgame refuses the level: SB10DD's closed loop is still checked
             ours = {"refused": " ".join(str(exc).split())}
         out["sb10dd"][str(factor)] = _sb10dd(plant, factor * hi, ours)

@@ -10,7 +10,7 @@ when, at the GARE solution,
 1. condition (a2) of Assumption 1 holds: ``E2 = R2 - B2'XB2 > 0`` and
    ``O^K = E1 + B1'XB2 E2^{-1} B2'XB1 > 0`` with ``E1 = R1 + B1'XB1`` (with ``D11 = 0``:
    ``E2 = gamma^2 I - Bw'XBw``, ``E1 = D12'D12 + Bu'XBu``);
-2. ``lambda_min(X) >= -tol ||X||_2``;
+2. ``lambda_min(X) >= -tol ||X||_2`` (besides the rounding of ``X``, :func:`_psd_floor`);
 3. ``A - Bu K + Bw L`` (the game's closed loop) and ``A - Bu K`` (the controller alone) are Schur.
 
 *Full information* (``information="full"``: the control sees ``x`` and the current ``w``). The
@@ -62,7 +62,7 @@ import numpy as np
 from ..assumption import MARGIN_RTOL, START_RTOL
 from ..errors import AssumptionError, InvalidOptionError
 from ..game import LQGame
-from ..linalg import min_eig, symmetrize
+from ..linalg import EPS, min_eig, symmetrize
 from ..riccati import solve_gare
 from .plant import Plant, check_level
 
@@ -103,7 +103,10 @@ class LevelTest:
     E1_margin, E2_margin, OK_margin, OL_margin : float or None
         The same relative to their terms' sizes (module notes).
     psd_margin : float or None
-        ``lambda_min(X) / ||X||_2`` (``0`` for ``X = 0``).
+        ``lambda_min(X) / ||X||_2`` (``0`` for ``X = 0``); ``X`` counts as positive semidefinite when it
+        is at least ``-(tol + psd_floor)``.
+    psd_floor : float or None
+        The rounding of ``X`` relative to ``||X||_2`` (:func:`_psd_floor`).
     rho_controller, rho_closed_loop : float or None
         Spectral radii of ``A - Bu K`` and ``A - Bu K + Bw L``.
     gare_residual : float or None
@@ -127,6 +130,7 @@ class LevelTest:
     OK_margin: float | None = None
     OL_margin: float | None = None
     psd_margin: float | None = None
+    psd_floor: float | None = None
     rho_controller: float | None = None
     rho_closed_loop: float | None = None
     gare_residual: float | None = None
@@ -224,8 +228,9 @@ def _first_failure(m: dict, tol: float, information: str, e2: str) -> tuple[str 
     curvature = _a2_failure(m, e2) if information == "state" else _a1_failure(m)
     if curvature is not None:
         return ("a2" if information == "state" else "a1"), curvature
-    if not m["psd_margin"] >= -tol:
-        return "psd", f"X is indefinite: lambda_min(X)/||X|| = {m['psd_margin']:.3g} < -{tol:g}"
+    if not m["psd_margin"] >= -(tol + m["psd_floor"]):
+        floor = f" + {m['psd_floor']:.2g} (rounding)" if m["psd_floor"] > 0.01 * tol else ""
+        return "psd", f"X is indefinite: lambda_min(X)/||X|| = {m['psd_margin']:.3g} < -{tol:g}{floor}"
     if not m["rho_closed_loop"] < 1.0:
         return "closed-loop", f"A - Bu K + Bw L is not Schur (spectral radius {m['rho_closed_loop']:.9g})"
     if information == "state" and not m["rho_controller"] < 1.0:
@@ -269,6 +274,22 @@ def _level_game(plant: Plant, gamma: float, information: str) -> tuple[LQGame | 
         return None, {"failed": key, "reason": reason, f"{m}_min": lam, f"{m}_margin": margin}, 0.0, r2
     game = plant.game(gamma) if information == "state" else plant.full_information_game(gamma)
     return game, {}, _norm(game.R1), r2
+
+
+def _psd_floor(game: LQGame, X: np.ndarray, A_cl: np.ndarray, rho: float) -> float:
+    """The rounding of ``X`` relative to ``||X||``: ``n eps T / (1 - rho)`` over ``||X||_2``.
+
+    ``T = ||Q|| + ||Q_folded|| + (1 + ||A_cl||^2) ||X||`` sizes the terms the GARE sums and ``1 / (1 - rho)``
+    estimates the conditioning of its derivative (the closed loop's Stein operator). It matters only
+    where the solution is at the rounding of its own terms: on ``lah``'s transposed plant the filter's
+    ``Y`` is zero in exact arithmetic (``D21`` square: the disturbance is read off ``y``), and the computed
+    one, of order ``1e-26`` beside terms of ``1e-10``, has eigenvalues of both signs.
+    """
+    size = float(np.linalg.norm(X, 2))
+    if size == 0.0:
+        return 0.0
+    terms = _norm(game.Q) + _norm(game.folded().Q) + (1.0 + _norm(A_cl) ** 2) * size
+    return X.shape[0] * EPS * terms / max(1.0 - rho, EPS) / size
 
 
 def _check_tol(tol) -> float:
@@ -336,6 +357,7 @@ def level_test(plant: Plant, gamma: float, *, tol: float = PSD_RTOL, information
     A_K = plant.A - plant.Bu @ K
     m["rho_controller"] = float(np.max(np.abs(np.linalg.eigvals(A_K))))
     m["rho_closed_loop"] = float(np.max(np.abs(np.linalg.eigvals(A_K + plant.Bw @ L))))
+    m["psd_floor"] = _psd_floor(game, X, A_K + plant.Bw @ L, m["rho_closed_loop"])
     failed, reason = _first_failure(m, tol, information, _e2_name(plant))
     return LevelTest(
         gamma=gamma, passes=failed is None, failed=failed, reason=reason, information=information,
