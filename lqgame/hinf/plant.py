@@ -56,7 +56,7 @@ import numpy as np
 
 from ..errors import InvalidGameError, InvalidOptionError
 from ..game import LQGame, as_matrix
-from ..linalg import symmetrize
+from ..linalg import readonly, symmetrize
 from ..riccati import solve_follower_riccati
 from .norm import HinfNorm, hinf_norm
 
@@ -80,12 +80,6 @@ NORM_RTOL = 1e-10
 REQUIRED = ("A", "Bw", "Bu", "C1", "D12")
 OPTIONAL = ("D11", "C2", "D21", "D22", "dt", "name", "source")
 _MATRICES = ("A", "Bw", "Bu", "C1", "D12", "D11", "C2", "D21", "D22")
-
-
-def _readonly(M: np.ndarray) -> np.ndarray:
-    M = np.array(M, dtype=float)
-    M.setflags(write=False)
-    return M
 
 
 def _is_real(x: Any) -> bool:
@@ -181,7 +175,7 @@ class Realization:
 
     def __post_init__(self) -> None:
         for key in ("A", "B", "C", "D"):
-            object.__setattr__(self, key, _readonly(getattr(self, key)))
+            object.__setattr__(self, key, readonly(np.asarray(getattr(self, key), dtype=float)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -242,7 +236,7 @@ class Plant:
     def __post_init__(self) -> None:
         arrays = plant_matrices(*(getattr(self, k) for k in _MATRICES))
         for key, M in zip(_MATRICES, arrays):
-            object.__setattr__(self, key, None if M is None else _readonly(M))
+            object.__setattr__(self, key, None if M is None else readonly(M))
         object.__setattr__(self, "dt", _sampling_period(self.dt))
         if self.name is not None and not isinstance(self.name, str):
             raise InvalidOptionError(

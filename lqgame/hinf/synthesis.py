@@ -45,6 +45,7 @@ import numpy as np
 
 from .. import validation
 from ..errors import AssumptionError, InvalidOptionError, LQGameError, NotStabilizingError
+from ..linalg import relative_error
 from ..results import Iterate, Result
 from ..solve import solve
 from .level import PSD_RTOL, LevelTest, hinf_gains, level_test
@@ -200,11 +201,6 @@ class Continuation:
         return self.levels[-1] if self.levels else None
 
 
-def _relative(a: np.ndarray, b: np.ndarray) -> float:
-    nb = float(np.linalg.norm(b))
-    return float(np.linalg.norm(a - b)) / nb if nb > 0 else float(np.linalg.norm(a))
-
-
 def _design(plant: Plant, method: str, K, L, X, test: LevelTest, result: Result | None) -> HinfDesign:
     """The design ``(K, L, X)`` at ``test.gamma`` with its independent certificate (module docstring)."""
     gamma = test.gamma
@@ -222,7 +218,9 @@ def _design(plant: Plant, method: str, K, L, X, test: LevelTest, result: Result 
         )
     else:
         converged, reason = True, f"||T_zw||_inf = {norm.norm:.10g} < gamma = {gamma:.10g} (certified)"
-    errors = {} if result is None else {"K_error": _relative(K, test.K), "X_error": _relative(X, test.X)}
+    errors = {}
+    if result is not None:
+        errors = {"K_error": relative_error(K, test.K), "X_error": relative_error(X, test.X)}
     return HinfDesign(
         gamma=gamma, method=method, K=K, L=L, X=X, norm=norm, spectral_radius=rho, converged=converged,
         reason=reason, test=test, result=result, plant=plant, **errors,

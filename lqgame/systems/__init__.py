@@ -33,6 +33,7 @@ import scipy.linalg as sla
 
 from ..errors import InvalidOptionError
 from ..hinf.plant import Plant
+from ..linalg import readonly
 
 __all__ = ["DEFAULT_DT", "load", "load_continuous", "names", "zero_order_hold"]
 
@@ -70,15 +71,10 @@ def _check_dt(dt: object) -> float:
     return float(dt)
 
 
-def _readonly(arr: np.ndarray) -> np.ndarray:
-    arr.setflags(write=False)
-    return arr
-
-
 @functools.cache
 def _continuous_arrays(name: str) -> dict[str, np.ndarray]:
     with resources.as_file(_data() / f"{name}.npz") as path, np.load(path, allow_pickle=False) as npz:
-        return {k: _readonly(np.array(npz[k], dtype=np.float64)) for k in _MATRICES}
+        return {k: readonly(np.asarray(npz[k], dtype=np.float64)) for k in _MATRICES}
 
 
 def _source(name: str) -> str:

@@ -20,6 +20,7 @@ through the ``control`` module already loaded. The sign conventions are on the d
 conventions page.
 """
 
+from ..hinfsyn import hinfsyn
 from .errors import ArgumentError, BackendError, DimensionError, NoStabilizingSolutionError, UnsupportedError
 from .feedback import dlqe, dlqr
 from .games import (
@@ -30,7 +31,6 @@ from .games import (
     game_from_dare,
     game_from_statespace,
 )
-from ..hinfsyn import hinfsyn
 from .riccati import DARESolution, dare, solve_dare
 
 __all__ = [
