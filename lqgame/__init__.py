@@ -19,8 +19,15 @@ import sys as _sys
 from importlib.util import find_spec as _find_spec
 
 from . import threads as _threads
-from .assumption import MARGIN_RTOL, START_RTOL, AssumptionReport, assumption_report
-from .errors import AssumptionError, InvalidGameError, InvalidOptionError, LQGameError, NotStabilizingError
+from .assumption import START_RTOL, AssumptionReport, assumption_report
+from .errors import (
+    AssumptionError,
+    InvalidGameError,
+    InvalidOptionError,
+    LQGameError,
+    NotStabilizingError,
+    UnresolvedError,
+)
 from .followers import BestResponse, FollowerIterate, best_response
 from .game import LQGame, load_game, save_game
 from .generate import GenerationError, random_game
@@ -95,7 +102,6 @@ __all__ = [
     "gare_residual",
     "assumption_report",
     "AssumptionReport",
-    "MARGIN_RTOL",
     "START_RTOL",
     # the follower
     "follower_riccati_map",
@@ -121,5 +127,6 @@ __all__ = [
     "InvalidGameError",
     "InvalidOptionError",
     "AssumptionError",
+    "UnresolvedError",
     "NotStabilizingError",
 ]

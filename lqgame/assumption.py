@@ -23,23 +23,36 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import AssumptionError
+from .errors import AssumptionError, UnresolvedError
 from .game import LQGame
-from .linalg import EPS, is_stabilizable, max_eig, min_eig, symmetric_norm2, symmetrize
+from .linalg import (
+    EPS,
+    FAILS,
+    HOLDS,
+    UNRESOLVED,
+    Margin,
+    combined_verdict,
+    congruence_rounding,
+    gamma,
+    is_stabilizable,
+    max_eig,
+    min_eig,
+    stein_residual_bound,
+    symmetric_norm2,
+    symmetrize,
+)
 from .riccati import GARESolution, solve_gare
 from .threads import blas_threads
 
 __all__ = [
     "AssumptionReport",
     "assumption_report",
-    "MARGIN_RTOL",
+    "curvature_conditions",
     "START_RTOL",
     "side_gap",
     "side_tolerance",
 ]
 
-#: a margin counts as positive when it exceeds this fraction of its scale
-MARGIN_RTOL = 1e-10
 #: relative tolerance of the start condition X_0 <= X* (L leads) / X_0 >= X* (K leads)
 START_RTOL = 1e-8
 
@@ -96,21 +109,31 @@ class AssumptionReport:
         Smallest eigenvalue of ``O^K* = R1 + B1'X*B1 + B1'X*B2 (R2 - B2'X*B2)^{-1} B2'X*B1``.
     a1, a2 : bool
         Whether conditions (a1) (``R1 + B1'X*B1 > 0`` and ``O* > 0``) and (a2)
-        (``R2 - B2'X*B2 > 0`` and ``O^K* > 0``) hold, each eigenvalue above
-        ``1e-10`` times its matrix's scale.
+        (``R2 - B2'X*B2 > 0`` and ``O^K* > 0``) hold: each smallest eigenvalue above the
+        rounding of its computation (``a1_verdict == "holds"``).
     a1_margin, a2_margin : float or None
         The smaller of the two relative margins of each condition
         (eigenvalue / scale); positive when the condition holds.
-    point : {"nash", "lower-value", "upper-value", "none"}
+    point : {"nash", "lower-value", "upper-value", "none", "unresolved"}
         ``"nash"``: (a1) and (a2) hold, the GARE point is a stabilizing Nash
         equilibrium. ``"lower-value"``: only (a1) holds; the point is
         ``max_L min_K`` and ``L*`` does not maximize ``f(K*, .)``.
         ``"upper-value"``: only (a2) holds; the point is ``min_K max_L`` and
-        ``K*`` does not minimize ``f(., L*)``. ``"none"``: neither holds.
+        ``K*`` does not minimize ``f(., L*)``. ``"none"``: neither holds. ``"unresolved"``: a
+        condition that does not hold is not resolved at this scale either, so the kind of the
+        point is not decided.
     leaders : tuple of str
         The leaders the paper's theory admits: ``"L"`` under (a1), ``"K"`` under (a2).
     reason : str
         A one-line summary.
+    a1_verdict, a2_verdict : str
+        ``"holds"``, ``"fails"`` or ``"not resolved at this scale"`` (:class:`lqgame.linalg.Margin`):
+        a margin within the rounding of its own computation decides neither way. Unresolved as well
+        where the GARE's solution itself is (:class:`lqgame.UnresolvedError` from
+        :func:`lqgame.solve_gare`).
+    a1_rounding, a2_rounding : float or None
+        The rounding of the margin that decides each condition, relative to the same scale as
+        ``a1_margin`` and ``a2_margin``.
     """
 
     stabilizable: bool
@@ -127,19 +150,45 @@ class AssumptionReport:
     point: str
     leaders: tuple[str, ...]
     reason: str
+    a1_verdict: str = FAILS
+    a2_verdict: str = FAILS
+    a1_rounding: float | None = None
+    a2_rounding: float | None = None
 
     @property
     def holds(self) -> bool:
         """Assumption 1 holds: a stabilizing GARE solution satisfying (a1) or (a2)."""
         return self.has_stabilizing_solution and (self.a1 or self.a2)
 
+    @property
+    def verdict(self) -> str:
+        """``"holds"`` (:attr:`holds`), ``"not resolved at this scale"`` when neither condition holds and
+        one is unresolved, otherwise ``"fails"``."""
+        if self.holds:
+            return HOLDS
+        return UNRESOLVED if UNRESOLVED in (self.a1_verdict, self.a2_verdict) else FAILS
+
     def require(self, leader: str) -> None:
-        """Raise :class:`AssumptionError` unless the theory admits ``leader``."""
+        """Raise :class:`AssumptionError` unless the theory admits ``leader``
+        (:class:`lqgame.UnresolvedError` where its condition is not resolved at this scale)."""
         if leader in self.leaders:
             return
+        cond = "(a1)" if leader == "L" else "(a2)"
+        verdict = self.a1_verdict if leader == "L" else self.a2_verdict
+        if verdict == UNRESOLVED:
+            rounding = self.a1_rounding if leader == "L" else self.a2_rounding
+            margin = self.a1_margin if leader == "L" else self.a2_margin
+            numbers = (
+                ""
+                if margin is None or rounding is None
+                else (f" (relative margin {margin:.3g}, its rounding {rounding:.2g})")
+            )
+            raise UnresolvedError(
+                f"Assumption 1 {cond}, which the {leader}-leader needs, is not resolved at this scale"
+                f"{numbers}: {self.reason}"
+            )
         if not self.has_stabilizing_solution:
             raise AssumptionError(f"Assumption 1 fails: {self.reason}")
-        cond = "(a1)" if leader == "L" else "(a2)"
         other = "K" if leader == "L" else "L"
         hint = ""
         if other in self.leaders:
@@ -153,8 +202,8 @@ class AssumptionReport:
         )
 
 
-def _failed(stabilizable: bool, gare: GARESolution | None, reason: str) -> AssumptionReport:
-    """The report of a game where neither condition could be evaluated."""
+def _failed(stabilizable: bool, gare: GARESolution | None, reason: str, verdict: str) -> AssumptionReport:
+    """The report of a game where neither condition could be evaluated (``verdict`` on both)."""
     return AssumptionReport(
         stabilizable=stabilizable,
         has_stabilizing_solution=gare is not None,
@@ -167,9 +216,11 @@ def _failed(stabilizable: bool, gare: GARESolution | None, reason: str) -> Assum
         a2=False,
         a1_margin=None,
         a2_margin=None,
-        point="none",
+        point="unresolved" if verdict == UNRESOLVED else "none",
         leaders=(),
         reason=reason,
+        a1_verdict=verdict,
+        a2_verdict=verdict,
     )
 
 
@@ -192,12 +243,98 @@ def _curvature(base: np.ndarray, E: np.ndarray, T: np.ndarray, scale: float) -> 
     return _rel_min_eig(symmetrize(base + S), scale + symmetric_norm2(S))
 
 
+class _Rounding:
+    """The rounding of the curvatures of Assumption 1 computed from a computed ``X*`` (folded game).
+
+    Each curvature is ``C = +-N'GN`` for ``G = R + B'X*B`` (``B = [B1 B2]``, ``R = blkdiag(R1, -R2)``) and
+    a block column ``N``: ``E1 = [I; 0]'G[I; 0]``, ``-E2 = [0; I]'G[0; I]``, ``-O* = G/E1`` with
+    ``N = [-E1^{-1}T; I]`` and ``O^K* = G/(-E2)`` with ``N = [I; E2^{-1}T']`` (``T = B1'X*B2``). An error
+    ``dG`` moves a Schur complement by ``N' dG N`` to first order, so ``lambda_min(C)`` errs by at most
+
+    - ``gamma_{n+m+2} || |N|' (|R| + |B|'|X*||B|) |N| ||_2``: forming ``G`` and the complement from ``X*``;
+    - the error of ``X*`` itself read in the directions ``W = BN``: :func:`lqgame.linalg.congruence_rounding`
+      of the GARE's closed loop and an entrywise bound on its residual at the gains of ``X*``
+      (:func:`lqgame.linalg.stein_residual_bound`; the Riccati residual is that Stein residual, and the
+      GARE's derivative at ``X*`` that Stein operator);
+    - ``gamma_k ||C||_2``: the eigenvalue solve's backward error.
+
+    Beside terms of ``4.6e10`` (``A = diag(1e5, 0.5)``) a margin ``O* = 1.87`` has rounding about ``1e-5``:
+    resolved, although it is ``2e-11`` of those terms.
+    """
+
+    def __init__(self, user: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarray):
+        game = user.folded()
+        B = np.hstack([game.B1, game.B2])
+        KL = np.vstack([user.folded_policy("K", K), user.folded_policy("L", L)])
+        K, L = KL[: game.m1], KL[game.m1 :]
+        absR = np.zeros((B.shape[1],) * 2)
+        absR[: game.m1, : game.m1], absR[game.m1 :, game.m1 :] = np.abs(game.R1), np.abs(game.R2)
+        self.B, self.n = B, game.n
+        self.G_terms = absR + np.abs(B.T) @ np.abs(X) @ np.abs(B)
+        self.A_cl = game.A - B @ KL
+        M = symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
+        M_terms = (
+            np.abs(game.Q)
+            + np.abs(K.T) @ np.abs(game.R1) @ np.abs(K)
+            + np.abs(L.T) @ np.abs(game.R2) @ np.abs(L)
+        )
+        A_terms = np.abs(game.A) + np.abs(B) @ np.abs(KL)
+        self.residual = stein_residual_bound(self.A_cl, A_terms, M, M_terms, X)
+
+    def margin(self, C: np.ndarray, N: np.ndarray) -> Margin:
+        """``lambda_min(C)`` with its rounding, ``C = +-N'GN``."""
+        formation = gamma(self.n + N.shape[0] + 2) * symmetric_norm2(np.abs(N.T) @ self.G_terms @ np.abs(N))
+        carried = congruence_rounding(self.A_cl, self.residual, self.B @ N)
+        return Margin(min_eig(C), formation + carried + gamma(C.shape[0]) * symmetric_norm2(C))
+
+
+def _block(top: np.ndarray, bottom: np.ndarray) -> np.ndarray:
+    return np.vstack([top, bottom])
+
+
+def _margins(r: _Rounding, m1: int, m2: int, E1, E2, T) -> dict:
+    """The four curvatures of Assumption 1 as :class:`lqgame.linalg.Margin` (None where undefined)."""
+    out = {
+        "E1": r.margin(E1, _block(np.eye(m1), np.zeros((m2, m1)))),
+        "E2": r.margin(E2, _block(np.zeros((m1, m2)), np.eye(m2))),
+        "O": None,
+        "OK": None,
+    }
+    if out["E1"].verdict != UNRESOLVED:
+        Z = np.linalg.solve(E1, T)
+        out["O"] = r.margin(symmetrize(E2 + T.T @ Z), _block(-Z, np.eye(m2)))
+    if out["E2"].verdict != UNRESOLVED:
+        Z = np.linalg.solve(E2, T.T)
+        out["OK"] = r.margin(symmetrize(E1 + T @ Z), _block(np.eye(m1), Z))
+    return out
+
+
+def _condition(E: Margin, O: Margin | None, e: float, o: float, s_E: float, s_O: float):
+    """``(verdict, relative margin, relative rounding)`` of one condition, ``E > 0`` and ``O > 0``.
+
+    The margin is the smaller of the two relative margins (``e``, ``o``; scales ``s_E``, ``s_O``) and the
+    rounding is that part's, on the same scale.
+    """
+    verdict = combined_verdict(E, O) if O is not None else (FAILS if E.verdict == FAILS else UNRESOLVED)
+    if O is None or e <= o:
+        return verdict, float(e), E.rounding / max(s_E, np.finfo(float).tiny)
+    return verdict, float(o), O.rounding / max(s_O, np.finfo(float).tiny)
+
+
 def _classify(
-    a1: bool, a2: bool, E1_min: float, E2_min: float, a1_margin: float, a2_margin: float
+    v1: str, v2: str, E1_min: float, E2_min: float, a1_margin: float, a2_margin: float
 ) -> tuple[str, str]:
-    """The kind of the GARE point and a one-line reason."""
+    """The kind of the GARE point and a one-line reason (``v1``, ``v2``: the verdicts on (a1), (a2))."""
+    a1, a2 = v1 == HOLDS, v2 == HOLDS
     if a1 and a2:
         return "nash", "(a1) and (a2) hold: the GARE point is a stabilizing Nash equilibrium"
+    if UNRESOLVED in (v1, v2):
+        unresolved = " and ".join(c for c, v in (("(a1)", v1), ("(a2)", v2)) if v == UNRESOLVED)
+        held = " ".join(f"{c} {v};" for c, v in (("(a1)", v1), ("(a2)", v2)) if v != UNRESOLVED)
+        return "unresolved", (
+            f"{held + ' ' if held else ''}{unresolved} not resolved at this scale: a margin is within the "
+            f"rounding of its computation (relative margins {a1_margin:.3g}, {a2_margin:.3g})"
+        )
     if a1:
         return "lower-value", (
             f"only (a1) holds (R2 - B2'X*B2 has eigenvalue {E2_min:.3g}): the GARE point is the "
@@ -241,43 +378,64 @@ def _report(game: LQGame) -> AssumptionReport:
     except AssumptionError as exc:
         stabilizable = is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
         why = str(exc) if stabilizable else "(A, [B1 B2]) is not stabilizable; " + str(exc)
-        return _failed(stabilizable, None, why)
+        return _failed(stabilizable, None, why, UNRESOLVED if isinstance(exc, UnresolvedError) else FAILS)
     # the GARE's closed loop A - B1K* - B2L* is Schur (certified by its solve): a stabilizing pair exists
-    stabilizable = True
-    X = gare.X
-    with np.errstate(over="ignore", invalid="ignore"):
-        products = (game.B1.T @ X @ game.B1, game.B2.T @ X @ game.B2, game.B1.T @ X @ game.B2)
-    if not all(np.all(np.isfinite(P)) for P in products):
+    conditions = curvature_conditions(user, gare.X, gare.K, gare.L)
+    if conditions is None:
         return _failed(
-            stabilizable,
+            True,
             gare,
             "the matrices of Assumption 1 overflow double precision at X* (rescale the game)",
+            UNRESOLVED,
         )
+    return AssumptionReport(stabilizable=True, has_stabilizing_solution=True, gare=gare, **conditions)
+
+
+def curvature_conditions(game: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarray) -> dict | None:
+    """Conditions (a1) and (a2) at a value matrix ``X`` whose GARE gains are ``K``, ``L`` (user coordinates).
+
+    The fields of :class:`AssumptionReport` from ``E1_min`` on (margins, verdicts against their rounding,
+    point, leaders, reason), on the folded game; None where the products ``B'XB`` overflow. Used by
+    :func:`assumption_report` at the GARE's solution and by :func:`lqgame.random_game` at a designed one.
+    """
+    f = game.folded()
+    with np.errstate(over="ignore", invalid="ignore"):
+        products = (f.B1.T @ X @ f.B1, f.B2.T @ X @ f.B2, f.B1.T @ X @ f.B2)
+    if not all(np.all(np.isfinite(P)) for P in products):
+        return None
     B1XB1, B2XB2, T = products
-    E1 = symmetrize(game.R1 + B1XB1)
-    E2 = symmetrize(game.R2 - B2XB2)
-    s1 = symmetric_norm2(game.R1) + symmetric_norm2(B1XB1)
-    s2 = symmetric_norm2(game.R2) + symmetric_norm2(B2XB2)
+    E1, E2 = symmetrize(f.R1 + B1XB1), symmetrize(f.R2 - B2XB2)
+    s1 = symmetric_norm2(f.R1) + symmetric_norm2(B1XB1)
+    s2 = symmetric_norm2(f.R2) + symmetric_norm2(B2XB2)
     E1_min, e1 = _rel_min_eig(E1, s1)
     E2_min, e2 = _rel_min_eig(E2, s2)
-    O_min, o = _curvature(E2, E1, T, s2) if abs(e1) > MARGIN_RTOL else (None, -np.inf)
-    OK_min, ok = _curvature(E1, E2, T.T, s1) if abs(e2) > MARGIN_RTOL else (None, -np.inf)
-    a1_margin, a2_margin = float(min(e1, o)), float(min(e2, ok))
-    a1, a2 = a1_margin > MARGIN_RTOL, a2_margin > MARGIN_RTOL
-    point, reason = _classify(a1, a2, E1_min, E2_min, a1_margin, a2_margin)
-    return AssumptionReport(
-        stabilizable=stabilizable,
-        has_stabilizing_solution=True,
-        gare=gare,
+    m = _margins(_Rounding(game, X, K, L), f.m1, f.m2, E1, E2, T)
+    O_min, o = _curvature(E2, E1, T, s2) if m["O"] is not None else (None, -np.inf)
+    OK_min, ok = _curvature(E1, E2, T.T, s1) if m["OK"] is not None else (None, -np.inf)
+    v1, a1_margin, a1_rounding = _condition(m["E1"], m["O"], e1, o, s1, _scale(O_min, o))
+    v2, a2_margin, a2_rounding = _condition(m["E2"], m["OK"], e2, ok, s2, _scale(OK_min, ok))
+    point, reason = _classify(v1, v2, E1_min, E2_min, a1_margin, a2_margin)
+    return dict(
         E1_min=E1_min,
         E2_min=E2_min,
         O_min=O_min,
         OK_min=OK_min,
-        a1=a1,
-        a2=a2,
+        a1=v1 == HOLDS,
+        a2=v2 == HOLDS,
         a1_margin=a1_margin if np.isfinite(a1_margin) else None,
         a2_margin=a2_margin if np.isfinite(a2_margin) else None,
         point=point,
-        leaders=tuple(p for p, holds in (("L", a1), ("K", a2)) if holds),
+        leaders=tuple(p for p, v in (("L", v1), ("K", v2)) if v == HOLDS),
         reason=reason,
+        a1_verdict=v1,
+        a2_verdict=v2,
+        a1_rounding=a1_rounding,
+        a2_rounding=a2_rounding,
     )
+
+
+def _scale(lam: float | None, rel: float) -> float:
+    """The scale a relative margin ``rel = lam / scale`` was measured on (1 where undefined)."""
+    if lam is None or rel == 0 or not np.isfinite(rel):
+        return 1.0
+    return lam / rel

@@ -387,6 +387,10 @@ def _report_json(rep: AssumptionReport) -> dict:
         "a2": rep.a2,
         "a1_margin": _num(rep.a1_margin),
         "a2_margin": _num(rep.a2_margin),
+        "a1_verdict": rep.a1_verdict,
+        "a2_verdict": rep.a2_verdict,
+        "a1_rounding": _num(rep.a1_rounding),
+        "a2_rounding": _num(rep.a2_rounding),
         "E1_min": _num(rep.E1_min),
         "E2_min": _num(rep.E2_min),
         "O_min": _num(rep.O_min),
@@ -494,7 +498,9 @@ def _judged_on(game: LQGame) -> str:
 
 
 def _summary_check(rep: AssumptionReport, game: LQGame) -> str:
-    head = "Assumption 1 holds" if rep.holds else "Assumption 1 FAILS"
+    head = {"holds": "Assumption 1 holds", "fails": "Assumption 1 FAILS"}.get(
+        rep.verdict, "Assumption 1 is NOT RESOLVED at this scale"
+    )
     lines = [
         f"{head}: {rep.reason}",
         f"  game: n={game.n}, m1={game.m1}, m2={game.m2}{_game_terms(game)}",
@@ -508,10 +514,12 @@ def _summary_check(rep: AssumptionReport, game: LQGame) -> str:
 
     if rep.has_stabilizing_solution:
         lines += [
-            f"  (a1) R1 + B1'X*B1 > 0 and O* > 0: {'holds' if rep.a1 else 'fails'} "
-            f"(lambda_min: {g(rep.E1_min)} and {g(rep.O_min)}; relative margin {g(rep.a1_margin)})",
-            f"  (a2) R2 - B2'X*B2 > 0 and O^K* > 0: {'holds' if rep.a2 else 'fails'} "
-            f"(lambda_min: {g(rep.E2_min)} and {g(rep.OK_min)}; relative margin {g(rep.a2_margin)})",
+            f"  (a1) R1 + B1'X*B1 > 0 and O* > 0: {rep.a1_verdict} "
+            f"(lambda_min: {g(rep.E1_min)} and {g(rep.O_min)}; relative margin {g(rep.a1_margin)}, "
+            f"its rounding {g(rep.a1_rounding)})",
+            f"  (a2) R2 - B2'X*B2 > 0 and O^K* > 0: {rep.a2_verdict} "
+            f"(lambda_min: {g(rep.E2_min)} and {g(rep.OK_min)}; relative margin {g(rep.a2_margin)}, "
+            f"its rounding {g(rep.a2_rounding)})",
             f"  GARE point: {rep.point}; leaders the theory admits: {', '.join(rep.leaders) or 'none'}",
         ]
         s = rep.gare
@@ -600,8 +608,13 @@ def _run_check(args: argparse.Namespace, game: LQGame) -> tuple[int, dict, str]:
     payload = {**_report_json(rep), "game": _game_json(game)}
     code = EXIT_OK if rep.holds else EXIT_ASSUMPTION
     if not rep.holds:
+        unresolved = rep.verdict != "fails"
+        what = "is not resolved at this scale" if unresolved else "fails"
         payload = {
-            "error": {"kind": "assumption", "message": _one_line(f"Assumption 1 fails: {rep.reason}")},
+            "error": {
+                "kind": "unresolved" if unresolved else "assumption",
+                "message": _one_line(f"Assumption 1 {what}: {rep.reason}"),
+            },
             **payload,
         }
     return code, payload, _summary_check(rep, game)

@@ -10,6 +10,9 @@ its theory holds:
   range, or an invalid combination.
 - :class:`AssumptionError`: the game or the start violates Assumption 1 or the
   admissibility conditions of a theorem.
+- :class:`UnresolvedError` (an :class:`AssumptionError`): a condition of Assumption 1 (or the GARE's
+  solution it rests on) cannot be decided in double precision at the game's scale: its margin is
+  within the rounding of its own computation, which the message gives.
 - :class:`NotStabilizingError`: an iterate left the stabilizing (admissible)
   set, e.g. after a step beyond the admissible range, or a numerical solve
   failed at an iterate.
@@ -24,6 +27,7 @@ __all__ = [
     "InvalidGameError",
     "InvalidOptionError",
     "AssumptionError",
+    "UnresolvedError",
     "NotStabilizingError",
     "PlayerWords",
     "PLAYER_WORDS",
@@ -142,6 +146,18 @@ class AssumptionError(LQGameError):
     """
 
     kind = "assumption"
+
+
+class UnresolvedError(AssumptionError):
+    """A verdict that double precision cannot reach at the game's scale.
+
+    The margin of a condition (an eigenvalue, a singular value) is within the rounding of the
+    computation that produced it, so neither "holds" nor "fails" is true of the computed numbers; the
+    message gives the margin and the rounding. Rescaling the game (its state or its inputs) can
+    resolve it.
+    """
+
+    kind = "unresolved"
 
 
 class NotStabilizingError(LQGameError):

@@ -34,10 +34,10 @@ import numpy as np
 import scipy.linalg as sla
 
 from . import validation
-from .assumption import MARGIN_RTOL, assumption_report
+from .assumption import assumption_report, curvature_conditions
 from .errors import InvalidOptionError, LQGameError
 from .game import LQGame
-from .linalg import min_eig, relative_error, symmetrize
+from .linalg import relative_error, symmetrize
 from .linalg import spectral_radius as _spectral_radius
 from .riccati import gare_residual
 
@@ -478,48 +478,27 @@ def _certificate(game: LQGame, X: np.ndarray) -> dict:
 
     The GARE has at most one stabilizing solution, so a tiny residual of the
     GARE at ``X`` and a Schur closed loop certify that ``X`` is it; the
-    conditions (a1), (a2) are then evaluated at ``X`` with the report's
-    definitions (relative eigenvalue margins above ``MARGIN_RTOL``).
+    conditions (a1), (a2) are then the report's own (:func:`lqgame.assumption.curvature_conditions`:
+    each margin judged against the rounding of its computation) at ``X``.
     """
     B = np.hstack([game.B1, game.B2])
     R = sla.block_diag(game.R1, -game.R2)
     KL = np.linalg.solve(symmetrize(R + B.T @ X @ B), B.T @ X @ game.A)
     rho = _spectral_radius(game.A - B @ KL)
     residual = gare_residual(game, X)
-    B1XB1 = symmetrize(game.B1.T @ X @ game.B1)
-    B2XB2 = symmetrize(game.B2.T @ X @ game.B2)
-    E1, E2 = symmetrize(game.R1 + B1XB1), symmetrize(game.R2 - B2XB2)
-    s1 = np.linalg.norm(game.R1, 2) + np.linalg.norm(B1XB1, 2)
-    s2 = np.linalg.norm(game.R2, 2) + np.linalg.norm(B2XB2, 2)
-    E1_min, E2_min = min_eig(E1), min_eig(E2)
-    e1, e2 = E1_min / s1, E2_min / s2
-    T = game.B1.T @ X @ game.B2
-    o = ok = -np.inf
-    if abs(e1) > MARGIN_RTOL:
-        S = symmetrize(T.T @ np.linalg.solve(E1, T))
-        o = min_eig(E2 + S) / (s2 + np.linalg.norm(S, 2))
-    if abs(e2) > MARGIN_RTOL:
-        SK = symmetrize(T @ np.linalg.solve(E2, T.T))
-        ok = min_eig(E1 + SK) / (s1 + np.linalg.norm(SK, 2))
-    a1_margin, a2_margin = min(e1, o), min(e2, ok)
-    a1, a2 = a1_margin > MARGIN_RTOL, a2_margin > MARGIN_RTOL
-    point = {
-        (True, True): "nash",
-        (True, False): "lower-value",
-        (False, True): "upper-value",
-        (False, False): "none",
-    }[(a1, a2)]
-    ok_solution = bool(rho < 1.0 and residual <= 1e-10)
+    facts = curvature_conditions(game, X, KL[: game.m1], KL[game.m1 :])
+    ok_solution = bool(rho < 1.0 and residual <= 1e-10 and facts is not None)
+    facts = facts or dict(point="none", a1_margin=None, a2_margin=None, E1_min=None, E2_min=None)
     return dict(
         ok=ok_solution,
         why=f"GARE residual {residual:.2e} at the design, spectral radius {rho:.6g}",
-        point=point,
+        point=facts["point"],
         X=X,
         spectral_radius=rho,
-        a1_margin=a1_margin,
-        a2_margin=a2_margin,
-        E1_min=E1_min,
-        E2_min=E2_min,
+        a1_margin=facts["a1_margin"],
+        a2_margin=facts["a2_margin"],
+        E1_min=facts["E1_min"],
+        E2_min=facts["E2_min"],
     )
 
 

@@ -17,6 +17,7 @@ solver as the fallback.
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
@@ -40,6 +41,15 @@ __all__ = [
     "min_eig",
     "max_eig",
     "is_stabilizable",
+    "stabilizability_margin",
+    "gamma",
+    "Margin",
+    "HOLDS",
+    "FAILS",
+    "UNRESOLVED",
+    "combined_verdict",
+    "stein_residual_bound",
+    "congruence_rounding",
     "trace_rounding",
     "term_magnitude",
     "EPS",
@@ -406,27 +416,134 @@ def max_eig(M: np.ndarray) -> float:
     return symmetric_eig_extremes(M)[1]
 
 
+def stabilizability_margin(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    """The Popov-Belevitch-Hautus margin of ``(A, B)`` and its rounding, on the balanced pencil.
+
+    ``(A, B)`` is stabilizable when ``rank [A - lambda I, B] = n`` for every eigenvalue ``lambda`` of ``A``
+    with ``|lambda| >= 1``. Scaling a column of ``B`` changes no rank, so each nonzero column is first
+    scaled by a power of two (exactly) to the size of ``||A||_2``: otherwise a ``B`` small beside a large
+    ``A`` (``A = diag(1e20, 0.5)``, ``B = [1 1; 1 0]``) would look rank deficient against a tolerance
+    relative to ``||A||`` although every mode is controllable. The margin is the smallest
+    ``sigma_min([A - lambda I, B_balanced])`` over those eigenvalues (``inf`` when there is none); its
+    rounding is ``gamma_{n+m}`` times the pencil's norm, the backward error of the SVD and of forming
+    ``A - lambda I``, plus the error of the computed ``lambda``, ``cond(V) gamma_n ||A||_2`` (Bauer-Fike,
+    ``V`` the eigenvectors), each of which moves ``sigma_min`` by at most its size.
+    """
+    n = A.shape[0]
+    a = float(np.linalg.norm(A, 2)) if n else 0.0
+    B = np.array(B, dtype=float).reshape(n, -1)
+    for j in range(B.shape[1]):
+        b = float(np.linalg.norm(B[:, j]))
+        if b > 0 and a > 0:
+            B[:, j] *= 2.0 ** round(np.log2(a / b))
+    w, V = np.linalg.eig(A) if n else (np.zeros(0), np.zeros((0, 0)))
+    unstable = np.abs(w) >= 1.0
+    if not unstable.any():
+        return float("inf"), 0.0
+    scale = max(a, float(np.linalg.norm(B, 2)) if B.size else 0.0, np.finfo(float).tiny)
+    rounding = (gamma(n + B.shape[1]) + float(np.linalg.cond(V)) * gamma(n)) * scale
+    sigma = min(
+        float(np.linalg.svd(np.hstack([A - lam * np.eye(n), B.astype(complex)]), compute_uv=False)[-1])
+        for lam in w[unstable]
+    )
+    return sigma, rounding
+
+
 def is_stabilizable(A: np.ndarray, B: np.ndarray, *, rtol: float | None = None) -> bool:
     """Popov-Belevitch-Hautus test: is ``(A, B)`` stabilizable?
 
-    ``(A, B)`` is stabilizable when ``rank [A - lambda I, B] = n`` for every
-    eigenvalue ``lambda`` of ``A`` with ``|lambda| >= 1``. The rank is decided by
-    the smallest singular value against ``rtol`` times the scale of ``[A, B]``
-    (default ``1000 n eps``), so an uncontrollable mode perturbed by rounding
-    still counts as uncontrollable.
+    The margin of :func:`stabilizability_margin` (``B``'s columns balanced to ``||A||``) against
+    ``rtol`` times the scale of the balanced pencil (default ``1000 n eps``), or against its rounding
+    where that is larger, so that an uncontrollable mode perturbed by rounding (of the matrices'
+    entries, not only of the test) still counts as uncontrollable.
     """
     n = A.shape[0]
     if n == 0:
         return True
-    scale = max(np.linalg.norm(A, 2), np.linalg.norm(B, 2) if B.size else 0.0, 1e-300)
+    sigma, rounding = stabilizability_margin(A, B)
+    if not np.isfinite(sigma):
+        return True
+    scale = max(float(np.linalg.norm(A, 2)), np.finfo(float).tiny)
     tol = (1e3 * n * EPS if rtol is None else rtol) * scale
-    for lam in np.linalg.eigvals(A):
-        if abs(lam) < 1.0:
-            continue
-        pencil = np.hstack([A - lam * np.eye(n), B.astype(complex)])
-        if np.linalg.svd(pencil, compute_uv=False)[-1] <= tol:
-            return False
-    return True
+    return bool(sigma > max(tol, rounding))
+
+
+def gamma(k: int) -> float:
+    """``gamma_k = k eps / (1 - k eps)``: the relative rounding of an inner product of length ``k``
+    (Higham, *Accuracy and Stability of Numerical Algorithms*, eq. 3.5)."""
+    return k * EPS / (1.0 - k * EPS)
+
+
+#: the three verdicts on a margin computed in floating point
+HOLDS, FAILS, UNRESOLVED = "holds", "fails", "not resolved at this scale"
+
+
+@dataclass(frozen=True)
+class Margin:
+    """A computed margin (an eigenvalue that must be positive) and a bound on its rounding.
+
+    ``verdict`` is :data:`HOLDS` when ``value > rounding`` (the exact margin is positive, to first order
+    in ``eps``), :data:`FAILS` when ``value < -rounding`` and :data:`UNRESOLVED` otherwise: the sign is
+    within what the computation can resolve at this scale.
+    """
+
+    value: float
+    rounding: float
+
+    @property
+    def verdict(self) -> str:
+        """:data:`HOLDS`, :data:`FAILS` or :data:`UNRESOLVED`."""
+        if not np.isfinite(self.rounding):
+            return UNRESOLVED
+        if self.value > self.rounding:
+            return HOLDS
+        return FAILS if self.value < -self.rounding else UNRESOLVED
+
+    def __str__(self) -> str:
+        return f"{self.value:.6g} (rounding {self.rounding:.2g})"
+
+
+def combined_verdict(*margins: Margin) -> str:
+    """The verdict on "every margin is positive": fails if one fails, holds if all hold, else unresolved."""
+    verdicts = [m.verdict for m in margins]
+    if FAILS in verdicts:
+        return FAILS
+    return HOLDS if all(v == HOLDS for v in verdicts) else UNRESOLVED
+
+
+def stein_residual_bound(
+    A_cl: np.ndarray, A_terms: np.ndarray, M: np.ndarray, M_terms: np.ndarray, X: np.ndarray
+) -> np.ndarray:
+    """An entrywise bound on the true residual of ``X = A_cl' X A_cl + M`` at a computed ``X``.
+
+    ``|A_cl' X A_cl + M - X| + gamma_{2n+2} (A_terms' |X| |A_cl| + M_terms + |X|)``: the residual computed
+    in double plus that computation's rounding, ``A_terms`` and ``M_terms`` the entrywise sizes of the
+    terms ``A_cl`` and ``M`` were formed from. At the gains of a Riccati solution this bounds the Riccati
+    residual, whose image under the inverse Stein operator is the solution's error (first order).
+    """
+    n = X.shape[0]
+    residual = np.abs(A_cl.T @ X @ A_cl + M - X)
+    terms = A_terms.T @ np.abs(X) @ np.abs(A_cl) + M_terms + np.abs(X)
+    return symmetrize(residual + gamma(2 * n + 2) * terms)
+
+
+def congruence_rounding(A_cl: np.ndarray, E: np.ndarray, W: np.ndarray) -> float:
+    """A bound on ``||W' dX W||_2`` where ``dX = sum_k A_cl'^k D A_cl^k`` and ``|D| <= E`` entrywise.
+
+    For a positive ``s``, ``|u' D u| <= u' diag(d) u`` with ``d_i = (E s)_i / s_i`` (``2|u_i u_j| <=
+    (s_j/s_i) u_i^2 + (s_i/s_j) u_j^2``), so ``|v' W' dX W v| <= v' W' Z W v`` with
+    ``Z = A_cl' Z A_cl + diag(d)``: the error of a solution in the directions ``W`` that a margin reads,
+    which is far below ``||W||^2 ||dX||`` when ``X`` is badly scaled. ``s_i = E_ii^{-1/2}`` makes ``d`` about
+    ``n diag(E)`` where ``E`` is dominated by its diagonal's geometric means.
+    """
+    diag = np.diag(E)
+    s = 1.0 / np.sqrt(np.maximum(diag, np.finfo(float).tiny * max(float(diag.max()), 1.0)))
+    d = (E @ s) / s
+    try:
+        Z = solve_value_lyapunov(A_cl, np.diag(d))
+    except NotStabilizingError:
+        return float("inf")
+    return float(np.linalg.norm(W.T @ Z @ W, 2)) if W.size else 0.0
 
 
 def trace_rounding(X: np.ndarray, Sigma: np.ndarray) -> float:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .errors import AssumptionError, NotStabilizingError
+from .errors import AssumptionError, NotStabilizingError, UnresolvedError
 from .game import LQGame
 from .linalg import (
     EPS,
@@ -590,15 +590,68 @@ def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, KL: np.ndarray, X: np.nd
     return _solved_to_floor(game.A - B @ KL, A_cl_terms, M, M_terms, X)
 
 
-def _pencil_distance_to_unit_circle(game: LQGame) -> float:
-    """Smallest ``| |lambda| - 1 |`` over the finite eigenvalues of the GARE's symplectic pencil."""
+def _pencil(game: LQGame) -> tuple[np.ndarray, np.ndarray]:
+    """The GARE's symplectic pencil ``M - lambda L``: ``M = [A 0; -Q I]``, ``L = [I G; 0 A']``,
+    ``G = B R^{-1} B'``."""
     n = game.n
     B, R = _stacked(game)
     G = B @ np.linalg.solve(R, B.T)
     Z, I = np.zeros((n, n)), np.eye(n)
-    lam = sla.eigvals(np.block([[game.A, Z], [-game.Q, I]]), np.block([[I, G], [Z, game.A.T]]))
+    return np.block([[game.A, Z], [-game.Q, I]]), np.block([[I, G], [Z, game.A.T]])
+
+
+def _pencil_distance_to_unit_circle(game: LQGame) -> float:
+    """Smallest ``| |lambda| - 1 |`` over the finite eigenvalues of the GARE's symplectic pencil."""
+    lam = sla.eigvals(*_pencil(game))
     lam = lam[np.isfinite(lam)]
     return float(np.min(np.abs(np.abs(lam) - 1.0))) if lam.size else float("inf")
+
+
+def _stable_basis_condition(game: LQGame) -> float:
+    """``cond(U1)`` of an orthonormal basis ``[U1; U2]`` of the pencil's stable deflating subspace.
+
+    The stabilizing solution is ``X = U2 U1^{-1}`` and exists exactly when ``U1`` is invertible (the pencil
+    clear of the unit circle); ``eps cond(U1)`` is the relative rounding with which double precision can
+    tell an invertible ``U1`` from a singular one.
+    """
+    with np.errstate(all="ignore"):
+        *_, Z = sla.ordqz(*_pencil(game), sort="iuc", output="real")
+    return float(np.linalg.cond(Z[: game.n, : game.n]))
+
+
+#: the pencil's eigenvalues count as clear of the unit circle beyond this distance: eigenvalues on the circle
+#: come in pairs ``(lambda, 1/conj(lambda))`` that coalesce, which a perturbation of ``eps`` moves by about
+#: ``sqrt(eps)`` (times their conditioning, here taken as 1e3)
+PENCIL_GAP = 1e3 * float(np.sqrt(EPS))
+
+
+def _no_solution(game: LQGame, why: str) -> AssumptionError:
+    """The error of a game whose GARE's stabilizing solution was not found, with the pencil's gap to the
+    circle.
+
+    Where the pencil is clear of the unit circle (:data:`PENCIL_GAP`) and its stable subspace's ``U1`` is
+    singular to within the rounding of the basis (``eps cond(U1) >= 1e-2``, the error model's
+    resolvability), double precision cannot decide whether a stabilizing solution exists: an
+    :class:`UnresolvedError` says so, instead of claiming there is none (``A = diag(1e8, 0.5)`` has one,
+    of size ``4.6e16``, that no double-precision solve reaches).
+    """
+    try:
+        distance = _pencil_distance_to_unit_circle(game)
+        gap = f"; the symplectic pencil's eigenvalues come within {distance:.3g} of the unit circle"
+        cond = _stable_basis_condition(game) if distance > PENCIL_GAP else 0.0
+    except (np.linalg.LinAlgError, ValueError):
+        gap, cond = "", 0.0
+    if not cond * EPS < 1e-2:
+        return UnresolvedError(
+            f"whether the game's GARE has a stabilizing solution is not resolved at this scale: the "
+            f"symplectic pencil is clear of the unit circle (by {distance:.3g}), but the basis [U1; U2] of its stable "
+            f"subspace, whose U1 must be invertible, has cond(U1) = {cond:.3g}, {cond * EPS:.2g} times 1/eps"
+            f"; no solve reached a certified solution ({why}); rescaling the game's state or inputs "
+            f"can resolve it"
+        )
+    return AssumptionError(
+        f"the game's GARE has no stabilizing solution, so there is no stabilizing saddle point ({why}{gap})"
+    )
 
 
 def solve_gare(game: LQGame) -> GARESolution:
@@ -644,20 +697,6 @@ def solve_gare(game: LQGame) -> GARESolution:
     if std is game:
         return sol
     return dataclasses.replace(sol, K=game.user_policy("K", sol.K), L=game.user_policy("L", sol.L))
-
-
-def _no_solution(game: LQGame, why: str) -> AssumptionError:
-    """The error of a game whose GARE has no stabilizing solution, with the pencil's gap to the circle."""
-    try:
-        gap = (
-            f"; the symplectic pencil's eigenvalues come within "
-            f"{_pencil_distance_to_unit_circle(game):.3g} of the unit circle"
-        )
-    except (np.linalg.LinAlgError, ValueError):
-        gap = ""
-    return AssumptionError(
-        f"the game's GARE has no stabilizing solution, so there is no stabilizing saddle point ({why}{gap})"
-    )
 
 
 def _gare(game: LQGame) -> GARESolution:

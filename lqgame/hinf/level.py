@@ -45,7 +45,7 @@ when ``E2 > 0``, ``E1 > 0`` implies ``O^K >= E1 > 0``, and conversely ``X >= 0``
 safely positive (possible only for an ``X`` that is indefinite within ``tol``), the report's
 measure of ``O^K`` decides. Each margin is an eigenvalue relative to the size of the terms its
 matrix sums (``||R2||`` counts ``gamma^2`` and ``||D11||^2`` separately) and must exceed
-:data:`lqgame.MARGIN_RTOL`, as in the report. (a1) is measured the same way, ``O^L`` relative to
+:data:`MARGIN_RTOL`. (a1) is measured the same way, ``O^L`` relative to
 ``||R2|| + ||B2'XB2|| + ||B2'XB1 E1^{-1} B1'XB2||``.
 
 *A level below ``||D11||``.* The games need ``R2`` positive definite (``gamma > ||D11||`` for state
@@ -59,7 +59,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..assumption import MARGIN_RTOL, START_RTOL
+from ..assumption import START_RTOL
 from ..errors import AssumptionError, InvalidOptionError
 from ..game import LQGame
 from ..linalg import EPS, min_eig, symmetrize
@@ -68,6 +68,10 @@ from .plant import Plant, check_level
 
 __all__ = ["LevelTest", "level_test", "hinf_gains", "PSD_RTOL", "CONDITIONS", "FULL_INFORMATION_CONDITIONS"]
 
+#: a margin of the level test counts as positive when it exceeds this fraction of its terms' sizes (the level
+#: searches bracket ``gamma*`` by it; unlike :func:`lqgame.assumption_report`, not yet judged against the
+#: rounding of its own computation)
+MARGIN_RTOL = 1e-10
 #: default ``tol`` of ``lambda_min(X) >= -tol ||X||``: the tolerance of lqgame's p.s.d.-order tests
 PSD_RTOL = START_RTOL
 #: the conditions of the state-feedback test in the order they are decided; ``LevelTest.failed`` is one

@@ -60,10 +60,9 @@ from typing import Any
 
 import numpy as np
 
-from ..assumption import MARGIN_RTOL
 from ..errors import InvalidOptionError, NotStabilizingError
 from ..linalg import EPS, min_eig, symmetrize
-from .level import PSD_RTOL, LevelTest, level_test
+from .level import MARGIN_RTOL, PSD_RTOL, LevelTest, level_test
 from .norm import HinfNorm, hinf_norm
 from .plant import NORM_RTOL, Plant, check_level, realization
 
