@@ -644,10 +644,10 @@ def _no_solution(game: LQGame, why: str) -> AssumptionError:
     if not cond * EPS < 1e-2:
         return UnresolvedError(
             f"whether the game's GARE has a stabilizing solution is not resolved at this scale: the "
-            f"symplectic pencil is clear of the unit circle (by {distance:.3g}), but the basis [U1; U2] of its stable "
-            f"subspace, whose U1 must be invertible, has cond(U1) = {cond:.3g}, {cond * EPS:.2g} times 1/eps"
-            f"; no solve reached a certified solution ({why}); rescaling the game's state or inputs "
-            f"can resolve it"
+            f"symplectic pencil is clear of the unit circle (by {distance:.3g}), but the basis [U1; U2] "
+            f"of its stable subspace, whose U1 must be invertible, has cond(U1) = {cond:.3g}, "
+            f"{cond * EPS:.2g} times 1/eps; no solve reached a certified solution ({why}); "
+            f"rescaling the game's state or inputs can resolve it"
         )
     return AssumptionError(
         f"the game's GARE has no stabilizing solution, so there is no stabilizing saddle point ({why}{gap})"
