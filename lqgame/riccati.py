@@ -30,6 +30,7 @@ from .linalg import (
     EPS,
     closed_loop_certificate,
     eigenvalues,
+    is_stabilizable,
     solve_state_lyapunov,
     solve_symmetric,
     symmetrize,
@@ -629,7 +630,8 @@ def _no_solution(game: LQGame, why: str) -> AssumptionError:
     """The error of a game whose GARE's stabilizing solution was not found, with the pencil's gap to the
     circle.
 
-    Where the pencil is clear of the unit circle (:data:`PENCIL_GAP`) and its stable subspace's ``U1`` is
+    Where ``(A, [B1 B2])`` is stabilizable, the pencil is clear of the unit circle (:data:`PENCIL_GAP`) and its
+    stable subspace's ``U1`` is
     singular to within the rounding of the basis (``eps cond(U1) >= 1e-2``, the error model's
     resolvability), double precision cannot decide whether a stabilizing solution exists: an
     :class:`UnresolvedError` says so, instead of claiming there is none (``A = diag(1e8, 0.5)`` has one,
@@ -638,7 +640,8 @@ def _no_solution(game: LQGame, why: str) -> AssumptionError:
     try:
         distance = _pencil_distance_to_unit_circle(game)
         gap = f"; the symplectic pencil's eigenvalues come within {distance:.3g} of the unit circle"
-        cond = _stable_basis_condition(game) if distance > PENCIL_GAP else 0.0
+        clear = distance > PENCIL_GAP and is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
+        cond = _stable_basis_condition(game) if clear else 0.0
     except (np.linalg.LinAlgError, ValueError):
         gap, cond = "", 0.0
     if not cond * EPS < 1e-2:
