@@ -426,8 +426,9 @@ def stabilizability_margin(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     relative to ``||A||`` although every mode is controllable. The margin is the smallest
     ``sigma_min([A - lambda I, B_balanced])`` over those eigenvalues (``inf`` when there is none); its
     rounding is ``gamma_{n+m}`` times the pencil's norm, the backward error of the SVD and of forming
-    ``A - lambda I``, plus the error of the computed ``lambda``, ``cond(V) gamma_n ||A||_2`` (Bauer-Fike,
-    ``V`` the eigenvectors), each of which moves ``sigma_min`` by at most its size.
+    ``A - lambda I``, which moves ``sigma_min`` by at most its size. The error of the computed ``lambda``
+    is not in it (a defective eigenvalue's, ``eps^(1/k)`` for a Jordan block of size ``k``, has no
+    first-order bound): :func:`is_stabilizable` adds a floor of ``1000 n eps ||A||`` for it.
     """
     n = A.shape[0]
     a = float(np.linalg.norm(A, 2)) if n else 0.0
@@ -436,16 +437,18 @@ def stabilizability_margin(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
         b = float(np.linalg.norm(B[:, j]))
         if b > 0 and a > 0:
             B[:, j] *= 2.0 ** round(np.log2(a / b))
-    w, V = np.linalg.eig(A) if n else (np.zeros(0), np.zeros((0, 0)))
+    if n == 0:
+        return float("inf"), 0.0
+    w = np.linalg.eigvals(A)
     unstable = np.abs(w) >= 1.0
     if not unstable.any():
         return float("inf"), 0.0
     scale = max(a, float(np.linalg.norm(B, 2)) if B.size else 0.0, np.finfo(float).tiny)
-    rounding = (gamma(n + B.shape[1]) + float(np.linalg.cond(V)) * gamma(n)) * scale
     sigma = min(
         float(np.linalg.svd(np.hstack([A - lam * np.eye(n), B.astype(complex)]), compute_uv=False)[-1])
         for lam in w[unstable]
     )
+    rounding = gamma(n + B.shape[1]) * scale
     return sigma, rounding
 
 

@@ -627,15 +627,14 @@ PENCIL_GAP = 1e3 * float(np.sqrt(EPS))
 
 
 def _no_solution(game: LQGame, why: str) -> AssumptionError:
-    """The error of a game whose GARE's stabilizing solution was not found, with the pencil's gap to the
-    circle.
+    """The error of a game whose GARE's stabilizing solution was not found, with the pencil's gap.
 
-    Where ``(A, [B1 B2])`` is stabilizable, the pencil is clear of the unit circle (:data:`PENCIL_GAP`) and its
-    stable subspace's ``U1`` is
-    singular to within the rounding of the basis (``eps cond(U1) >= 1e-2``, the error model's
-    resolvability), double precision cannot decide whether a stabilizing solution exists: an
-    :class:`UnresolvedError` says so, instead of claiming there is none (``A = diag(1e8, 0.5)`` has one,
-    of size ``4.6e16``, that no double-precision solve reaches).
+    Where ``(A, [B1 B2])`` is stabilizable, the pencil is clear of the unit circle
+    (:data:`PENCIL_GAP`) and its stable subspace's ``U1`` is singular to within the rounding of
+    the basis (``eps cond(U1) >= 1e-2``, the error model's resolvability), double precision cannot
+    decide whether a stabilizing solution exists: an :class:`UnresolvedError` says so, instead of
+    claiming there is none (``A = diag(1e8, 0.5)`` has one, of size ``4.6e16``, that no
+    double-precision solve reaches).
     """
     try:
         distance = _pencil_distance_to_unit_circle(game)

@@ -170,7 +170,11 @@ def test_command_line_answers_games_outside_assumption_1_with_exit_3_and_one_lin
     assert code == 3, (kind, code, err)
     assert _one_stderr_line(err), err
     if as_json:
-        assert json.loads(out)["error"]["kind"] == "assumption"
+        # a GARE whose stable subspace's U1 is singular and one singular to within eps cond(U1) >= 1e-2
+        # are the same to double precision (error_model.resolvable): with a pencil clear of the unit
+        # circle that is reported as not resolved at this scale, exit 3 all the same
+        allowed = ("assumption", "unresolved") if kind == "no-stabilizing-solution" else ("assumption",)
+        assert json.loads(out)["error"]["kind"] in allowed, (kind, out)
 
 
 @pytest.mark.parametrize(
