@@ -19,8 +19,8 @@ one process with one BLAS thread:
 
 Writes ``benchmarks/hinf-output-table.json`` (every number) and ``docs/includes/hinf-output-table.md``
 (included by ``docs/hinf.md``; ``tests/unit/test_hinf_output_table.py`` checks that the page is the
-rendering of the file and that the file's numbers keep the orderings the theory gives). About ten
-minutes (``cbm``, ``n = 348``, most of it)::
+rendering of the file and that the file's numbers keep the orderings the theory gives). The page's
+header gives the committed run's time; ``cbm`` (``n = 348``) takes most of it::
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/hinf_output_table.py [--only he4 ac5]
     .venv/bin/python benchmarks/hinf_output_table.py --markdown-only   # re-render from the file

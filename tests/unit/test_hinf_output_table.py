@@ -1,7 +1,7 @@
 """The docs' output-feedback table renders its committed numbers, and those keep the theory's order.
 
 ``benchmarks/hinf_output_table.py`` computes ``benchmarks/hinf-output-table.json`` and renders
-``docs/includes/hinf-output-table.md`` (included by ``docs/hinf.md``); rerunning it takes about ten
+``docs/includes/hinf-output-table.md`` (included by ``docs/hinf.md``); rerunning it takes tens of
 minutes, so this test reads the committed file: the page must be exactly its rendering, the file
 must cover exactly the bundled systems that meet the output-feedback assumptions, and its numbers
 must keep what the theory and the certificates require (the output-feedback level never below the
