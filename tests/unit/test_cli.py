@@ -333,7 +333,7 @@ def test_unexpected_exceptions_become_one_line(monkeypatch, exc, code, kind):
     def explode(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(cli, "solve", explode)
+    monkeypatch.setattr(cli.commands, "solve", explode)
     got, out, err = run(["solve", example("scalar"), "--json"])
     assert got == code and error_json(out)["kind"] == kind
     one_error_line(err)
@@ -350,7 +350,7 @@ def test_broken_pipe_exits_quietly():
 
 
 def test_numerical_warnings_are_reported_not_printed(monkeypatch):
-    real = cli.solve
+    real = cli.commands.solve
 
     def warn_then_solve(*args, **kwargs):
         import warnings
@@ -358,7 +358,7 @@ def test_numerical_warnings_are_reported_not_printed(monkeypatch):
         warnings.warn("overflow encountered in matmul", RuntimeWarning, stacklevel=2)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(cli, "solve", warn_then_solve)
+    monkeypatch.setattr(cli.commands, "solve", warn_then_solve)
     code, out, err = run(["solve", example("scalar"), "--json"])
     assert (
         code == 0
@@ -379,7 +379,7 @@ def test_observers_hook_receives_every_iterate(monkeypatch):
         def close(self):
             Observer.closed = True
 
-    monkeypatch.setattr(cli, "observers", lambda args, game=None: [Observer()])
+    monkeypatch.setattr(cli.commands, "observers", lambda args, game=None: [Observer()])
     code, out, _ = run(["solve", example("zhang_case1"), "--json"])
     assert code == 0 and seen == list(range(json.loads(out)["iterations"] + 1)) and Observer.closed
 

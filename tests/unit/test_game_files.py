@@ -203,7 +203,7 @@ def test_a_file_beyond_the_size_cap(tmp_path, monkeypatch):
     monkeypatch.setattr(game_module, "MAX_GAME_FILE_BYTES", size)
     assert lqgame.load_game(path).n == 1  # at the cap: read
     monkeypatch.setattr(game_module, "MAX_GAME_FILE_BYTES", size - 1)
-    monkeypatch.setattr(cli, "MAX_GAME_FILE_BYTES", size - 1)
+    monkeypatch.setattr(cli.commands, "MAX_GAME_FILE_BYTES", size - 1)
     with pytest.raises(InvalidGameError, match="file larger than"):
         lqgame.load_game(path)
     code, _, err = _run_bytes(["check", "-"], path.read_bytes())
