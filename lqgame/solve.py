@@ -18,6 +18,7 @@ from .errors import InvalidOptionError
 from .game import LQGame
 from .leaders import LEADERS
 from .loop import DEFAULT_MAX_ITER, MODEL_BASED, LoopOptions, loop_options
+from .monitor import ProgressCallback, counting, notify
 from .oracles import run
 from .policy import as_policy
 from .results import Iterate, Result
@@ -50,6 +51,7 @@ def solve(
     check: bool = True,
     zeta: float | None = None,
     callback: Callable[[Iterate], None] | None = None,
+    progress: ProgressCallback | None = None,
     follower_tol: float | str | None = None,
     follower_max_iter: int = 10_000,
     follower_step: str = "backtracking",
@@ -110,6 +112,10 @@ def solve(
     callback : callable, optional
         Called with every :class:`Iterate` as it is computed (how loggers observe a run). It runs
         under the run's BLAS thread limit (:mod:`lqgame.threads`).
+    progress : callable, optional
+        Called with a :class:`lqgame.monitor.Progress` at each stage (the Assumption 1 report, the
+        search of ``init="auto"``, the leader's iterations) and after every leader iterate, with the
+        iterate's relative residual as its status; off (``None``) by default.
     follower_tol : float, "adaptive" or None
         Relative tolerance of an iterative follower (default ``t = max(tol/100, 1e-13)``).
         ``"adaptive"`` (natural-gradient and quasi-Newton updates with an iterative
@@ -176,17 +182,26 @@ def solve(
         follower_step=follower_step,
     )
     callback = validation.callback("callback", callback)
+    progress = validation.callback("progress", progress)
     with blas_threads(game.n):
-        return _solve(game, options, init, check, callback)
+        return _solve(game, options, init, check, callback, progress)
 
 
-def _solve(game: LQGame, options: LoopOptions, init, check: bool, callback) -> Result:
+def _solve(game: LQGame, options: LoopOptions, init, check: bool, callback, progress) -> Result:
     """:func:`solve` after its options are checked: the report, the start and the loop."""
     report = None
     if check:
+        notify(progress, "Assumption 1 report")
         report = assumption_report(game)
         report.require(options.leader)
     if isinstance(init, str) and init == "auto":
+        notify(progress, "init auto: an admissible start")
         init = auto_start(game, options.leader, report=report)
     L0 = _initial_policy(game, init, options.leader)
-    return run(game, L0, options, report=report, callback=callback)
+    observe = counting(progress, f"{options.leader}-leader iterations", options.max_iter, callback, _status)
+    return run(game, L0, options, report=report, callback=observe)
+
+
+def _status(it: Iterate) -> str:
+    """The progress status of a leader iterate: its stopping quantity."""
+    return f"residual {it.residual:.3g}"

@@ -49,6 +49,7 @@ import numpy as np
 
 from .. import validation
 from ..errors import NotStabilizingError
+from ..monitor import ProgressCallback, notify
 from .level import PSD_RTOL, LevelTest, level_test
 from .output import OutputLevelTest, output_level_test
 from .plant import Plant, as_plant, closed_loop_norm, default_information, lqr_gain
@@ -149,8 +150,13 @@ def markov_lower_bound(plant: Plant, information: str = "state") -> float:
 class _Search:
     """The state of the search: the bracket's end tests, the Illinois weights, the record of the tests."""
 
-    def __init__(self, test: Callable[[float], LevelTest | OutputLevelTest], max_iter: int):
-        self.run, self.max_iter = test, max_iter
+    def __init__(
+        self,
+        test: Callable[[float], LevelTest | OutputLevelTest],
+        max_iter: int,
+        progress: ProgressCallback | None = None,
+    ):
+        self.run, self.max_iter, self.progress = test, max_iter, progress
         self.levels: list[tuple[float, bool, str | None]] = []
         self.hi = None
         self.lo = None
@@ -170,7 +176,14 @@ class _Search:
         if secant and self.kept == kept:  # the same end kept twice: halve its margin (Illinois)
             self.weight[kept] *= 0.5
         self.kept = kept if secant else None
+        notify(self.progress, "gamma* search", len(self.levels), self.max_iter, self.where())
         return t
+
+    def where(self) -> str:
+        """The bracket so far, as the progress status: ``gamma* in [lo, hi]`` (an end not found: ``?``)."""
+        lo = "?" if self.lo is None else f"{self.lo.gamma:.6g}"
+        hi = "?" if self.hi is None else f"{self.hi.gamma:.6g}"
+        return f"gamma* in [{lo}, {hi}]"
 
 
 class _Budget(Exception):
@@ -257,6 +270,7 @@ def optimal_level(
     max_iter: int = 200,
     nmeas: int | None = None,
     ncon: int | None = None,
+    progress: ProgressCallback | None = None,
 ) -> OptimalLevel:
     """Bracket ``gamma*``, the infimum of the levels whose test passes (module notes).
 
@@ -281,6 +295,10 @@ def optimal_level(
         Most level tests.
     nmeas, ncon : int, optional
         The partition of a StateSpace plant (python-control's ``hinfsyn``).
+    progress : callable, optional
+        Called with a :class:`lqgame.monitor.Progress` at each stage (the standing assumptions, the
+        LQR controller's norm that starts the search) and after every level test, with the bracket
+        so far as its status; off (``None``) by default.
 
     Returns
     -------
@@ -309,10 +327,13 @@ def optimal_level(
     plant = as_plant(plant, nmeas=nmeas, ncon=ncon)
     information = default_information(plant, information, INFORMATION)
     rtol, atol, tol, max_iter = _check_options(rtol, atol, tol, max_iter)
+    progress = validation.callback("progress", progress)
+    notify(progress, "standing assumptions")
     require_standing_assumptions(plant, information=information)
+    notify(progress, "the LQR controller's norm")
     n0 = _start_scale(plant, information)
     bound = markov_lower_bound(plant, information)
-    s = _Search(_tester(plant, information, tol), max_iter)
+    s = _Search(_tester(plant, information, tol), max_iter, progress)
     converged, reason = False, ""
     try:
         hi0 = _start_output(s, n0) if information == "output" else _start(s, n0)

@@ -46,6 +46,7 @@ import numpy as np
 from .. import validation
 from ..errors import AssumptionError, InvalidOptionError, LQGameError, NotStabilizingError
 from ..linalg import relative_error
+from ..monitor import ProgressCallback, notify
 from ..results import Iterate, Result
 from ..solve import solve
 from .level import PSD_RTOL, LevelTest, hinf_gains, level_test
@@ -320,11 +321,12 @@ def _start_norm(plant: Plant, K0: np.ndarray, given: bool) -> float:
 
 
 def _sweep(plant: Plant, gamma: float, target: LevelTest, first: float, K0, options, spec) -> Continuation:
-    """The levels from ``first`` down to ``gamma`` (module notes); ``spec = (approach, max_levels, tol)``."""
-    approach, max_levels, tol = spec
+    """The levels from ``first`` down to ``gamma`` ``spec``: approach, max_levels, tol, progress."""
+    approach, max_levels, tol, progress = spec
     levels: list[HinfDesign] = []
     level, K = first, K0
     for k in range(max_levels):
+        notify(progress, "gamma-continuation", k, max_levels, f"level {level:.6g}, target {gamma:.6g}")
         test = target if level == gamma else level_test(plant, level, tol=tol)
         if not test.passes:
             prev = levels[-1].gamma if levels else None
@@ -363,6 +365,7 @@ def continuation(
     psd_tol: float = PSD_RTOL,
     bracket: OptimalLevel | None = None,
     callback: Callable[[int, float, Iterate], None] | None = None,
+    progress: ProgressCallback | None = None,
 ) -> Continuation:
     """Gamma-continuation: the K-leader's designs on a sweep of levels from a large one down to ``gamma``.
 
@@ -394,6 +397,9 @@ def continuation(
         A known bracket of ``gamma*`` (saves its computation when ``gamma`` is too low).
     callback : callable, optional
         ``callback(k, gamma_k, iterate)`` with every leader iterate of every level.
+    progress : callable, optional
+        Called with a :class:`lqgame.monitor.Progress` when each level starts (its number and level as
+        the status); off (``None``) by default.
 
     Returns
     -------
@@ -422,11 +428,13 @@ def continuation(
     options = _leader_options(method, tol, max_iter, callback)
     approach = validation.open_interval("approach", approach, 0.0, 1.0)
     spec = (approach, validation.positive_integer("max_levels", max_levels), _psd_tol(psd_tol))
+    progress = validation.callback("progress", progress)
+    notify(progress, "standing assumptions")
     require_standing_assumptions(plant)
     target = _target_test(plant, gamma, bracket, spec[2])
     K0 = lqr_gain(plant) if init is None else as_gain(plant, init)
     first = _first_level(gamma, gamma_start, _start_norm(plant, K0, init is not None))
-    return _sweep(plant, gamma, target, first, K0, options, spec)
+    return _sweep(plant, gamma, target, first, K0, options, (*spec, progress))
 
 
 def _psd_tol(tol) -> float:
@@ -443,6 +451,7 @@ def synthesize(
     psd_tol: float = PSD_RTOL,
     nmeas: int | None = None,
     ncon: int | None = None,
+    progress: ProgressCallback | None = None,
     **leader_options,
 ) -> HinfDesign | OutputDesign:
     """A controller with ``||T_zw||_inf < gamma``, for a level ``gamma > gamma*``.
@@ -471,6 +480,10 @@ def synthesize(
         The p.s.d. tolerance of the level tests.
     nmeas, ncon : int, optional
         The partition of a StateSpace plant (python-control's ``hinfsyn``).
+    progress : callable, optional
+        Called with a :class:`lqgame.monitor.Progress` at each stage (the standing assumptions, the
+        level's test, the certificate of the closed loop's norm; the levels of a sweep); off
+        (``None``) by default.
     **leader_options
         For the leaders, the options of :func:`continuation` (``tol``, ``max_iter`` per level,
         ``init``, ``gamma_start``, ``approach``, ``max_levels``, ``callback``).
@@ -511,17 +524,23 @@ def synthesize(
     information = default_information(plant, information, ("state", "output"))
     method = validation.choice("method", method, METHODS if information == "state" else ("exact",))
     tol = _psd_tol(psd_tol)
+    progress = validation.callback("progress", progress)
     if method == "exact":
         if leader_options:
             raise InvalidOptionError(
                 f"{', '.join(sorted(leader_options))}: options of the leaders; method='exact' takes none"
             )
+        notify(progress, "standing assumptions")
         require_standing_assumptions(plant, information=information)
+        notify(progress, f"the level test at gamma = {gamma:.6g}")
         test = _target_test(plant, gamma, bracket, tol, information)
+        notify(progress, "certifying the closed loop's norm")
         if information == "output":
             return design_output(plant, test)
         return _design(plant, "exact", test.K, test.L, test.X, test, None)
-    sweep = continuation(plant, gamma, method=method, bracket=bracket, psd_tol=tol, **leader_options)
+    sweep = continuation(
+        plant, gamma, method=method, bracket=bracket, psd_tol=tol, progress=progress, **leader_options
+    )
     if sweep.design is None:
         raise NotStabilizingError(f"no level of the sweep was designed: {sweep.reason}")
     last = sweep.design

@@ -101,6 +101,7 @@ from ..game import LQGame
 from ..leaders import equilibrium_distance, saddle_newton_step
 from ..linalg import eigenvalues, readonly, solve_value_lyapunov, symmetric_eig_extremes
 from ..loop import MODEL_FREE, LeaderLoop, LoopOptions, StopRun, loop_options, make_result
+from ..monitor import ProgressCallback, counting
 from ..policy import as_policy, closed_loop, stage_cost_matrix
 from ..results import Iterate, Result
 from .oracles import (
@@ -666,6 +667,7 @@ def solve(
     init: str | Sequence | np.ndarray = "zero",
     check: bool = True,
     callback: Callable[[ModelFreeIterate], None] | None = None,
+    progress: ProgressCallback | None = None,
     follower_tol: float | None = None,
     follower_max_iter: int = MODEL_FREE.defaults["follower_max_iter"],
     follower_init: str | Sequence | np.ndarray = "zero",
@@ -712,6 +714,9 @@ def solve(
         until it reports.
     callback : callable, optional
         Called with every :class:`ModelFreeIterate`.
+    progress : callable, optional
+        Called with a :class:`lqgame.monitor.Progress` when the run starts and after every leader
+        iterate (the estimated distance to the equilibrium as its status); off (``None``) by default.
     follower_tol : float, optional
         Tolerance of the follower on its estimated distance to its best response, relative to
         the pair (default ``tol / 10``).
@@ -781,6 +786,7 @@ def solve(
     config = EstimationConfig() if estimation is None else estimation
     validation.instance("estimation", config, EstimationConfig, "an EstimationConfig")
     callback = validation.callback("callback", callback)
+    progress = validation.callback("progress", progress)
     mirror = options.leader == "K"
     m_leader, m_follower = (game.m1, game.m2) if mirror else (game.m2, game.m1)
     L0 = _start_policy(init, (m_leader, game.n), "init", f"{options.leader}-leader")
@@ -797,4 +803,8 @@ def solve(
         Simulator(game, seed=nature_seq), np.random.default_rng(learner_seq), discount=game.discount
     )
     oracle = RolloutOracle(game, estimator, options, report=report, seed=seed)
-    return LeaderLoop(oracle, options, callback).run(L0, M0)
+    observe = counting(
+        progress, f"model-free {options.leader}-leader iterations", options.max_iter, callback,
+        lambda it: f"estimated distance {it.residual:.3g}",
+    )  # fmt: skip
+    return LeaderLoop(oracle, options, observe).run(L0, M0)
