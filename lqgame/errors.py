@@ -31,6 +31,8 @@ __all__ = [
     "NotStabilizingError",
     "PlayerWords",
     "PLAYER_WORDS",
+    "Option",
+    "count_of",
 ]
 
 
@@ -75,6 +77,36 @@ PLAYER_WORDS = {
 }
 
 
+@dataclass(frozen=True)
+class Option:
+    """An option and its value in a message: ``init='auto'`` in Python, ``--init auto`` on the command line.
+
+    A message template names it as a field (``"try {init}"`` with ``init=Option("init", "auto")``); the
+    error renders it as a keyword, and :meth:`LQGameError.for_command_line` as a flag.
+
+    Attributes
+    ----------
+    name : str
+        The keyword (``max_iter``); its flag is ``--max-iter``.
+    value : object
+        Its value.
+    """
+
+    name: str
+    value: object
+
+    def words(self, style: str) -> str:
+        """``name=value`` (``style="python"``) or ``--name value`` (``style="command line"``)."""
+        if style == "command line":
+            return f"--{self.name.replace('_', '-')} {self.value}"
+        return f"{self.name}={self.value!r}"
+
+
+def count_of(n: int, noun: str) -> str:
+    """``"1 column"``, ``"2 columns"``: a count with its noun in the right number."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 class LQGameError(Exception):
     """Base class of every error lqgame raises on purpose.
 
@@ -88,16 +120,29 @@ class LQGameError(Exception):
 
     #: short machine-readable name used by the command line's JSON output
     kind = "error"
+    #: how an :class:`Option` field is worded: ``"python"`` or ``"command line"``
+    style = "python"
 
     def __init__(self, message: str, *, player: int | None = None, **fields):
         self.template, self.player, self.fields = message, player, fields
         super().__init__(self._render())
 
     def _render(self) -> str:
+        fields = {k: v.words(self.style) if isinstance(v, Option) else v for k, v in self.fields.items()}
         if self.player is None:
-            return self.template.format(**self.fields) if self.fields else self.template
+            return self.template.format(**fields) if fields else self.template
         words = PLAYER_WORDS[self.player]
-        return self.template.format(**{**words.__dict__, **self.fields})
+        return self.template.format(**{**words.__dict__, **fields})
+
+    def for_command_line(self) -> LQGameError:
+        """The same error with its options worded as the command line's flags (itself when it names none)."""
+        if not any(isinstance(v, Option) for v in self.fields.values()):
+            return self
+        other = type(self).__new__(type(self))
+        other.__dict__.update(self.__dict__)
+        other.style = "command line"
+        Exception.__init__(other, other._render())
+        return other
 
     def for_player(self, player: int) -> LQGameError:
         """The same error worded for ``player`` (itself when it has no player's words)."""

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidGameError, InvalidOptionError
+from .errors import InvalidGameError, InvalidOptionError, count_of
 from .linalg import EPS, readonly
 
 __all__ = ["LQGame", "as_matrix", "load_game", "parse_game", "save_game", "unfolded", "MAX_GAME_FILE_BYTES"]
@@ -116,7 +116,7 @@ def _cross_term(name: str, value: Any, n: int, m: int) -> np.ndarray:
         return np.zeros((n, m))
     arr = as_matrix(name, value)
     player = "B1" if name == "S1" else "B2"
-    _check_shape(name, arr, (n, m), f"A is {n}x{n} and {player} has {m} columns")
+    _check_shape(name, arr, (n, m), f"A is {n}x{n} and {player} has {count_of(m, 'column')}")
     return arr
 
 
@@ -210,9 +210,9 @@ class LQGame:
         Q = as_matrix("Q", self.Q)
         _check_shape("Q", Q, (n, n), f"A is {n}x{n}")
         R1 = as_matrix("R1", self.R1)
-        _check_shape("R1", R1, (m1, m1), f"B1 has {m1} columns")
+        _check_shape("R1", R1, (m1, m1), f"B1 has {count_of(m1, 'column')}")
         R2 = as_matrix("R2", self.R2)
-        _check_shape("R2", R2, (m2, m2), f"B2 has {m2} columns")
+        _check_shape("R2", R2, (m2, m2), f"B2 has {count_of(m2, 'column')}")
         Sigma = np.eye(n) if self.Sigma is None else as_matrix("Sigma", self.Sigma)
         _check_shape("Sigma", Sigma, (n, n), f"A is {n}x{n}")
         Q = _check_symmetric("Q", Q)

@@ -26,7 +26,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .assumption import AssumptionReport, side_gap, side_tolerance
-from .errors import AssumptionError, NotStabilizingError
+from .errors import AssumptionError, NotStabilizingError, Option
 from .followers import respond
 from .frame import Frame
 from .game import LQGame
@@ -149,10 +149,10 @@ class ExactOracle:
                 state = self.tighten(state, self.ftol)  # judge the start by the accurate best response
         except NotStabilizingError as exc:
             raise AssumptionError(
-                f"the start is not admissible: at the initial {opts.leader}, the follower {who} has no "
-                f"stabilizing best response ({frame.reword(exc)}); try init='auto' or a start near the "
-                f"equilibrium"
-            ) from None
+                "the start is not admissible: at the initial {leader}, the follower {who} has no stabilizing "
+                "best response ({why}); try {init} or a start near the equilibrium",
+                leader=opts.leader, who=who, why=frame.reword(exc), init=Option("init", "auto"),
+            ) from None  # fmt: skip
         violation = self.start_violation(state)
         if violation is not None:
             raise AssumptionError(f"the start is not admissible: {violation}")

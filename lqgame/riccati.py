@@ -638,7 +638,11 @@ def _no_solution(game: LQGame, why: str) -> AssumptionError:
     """
     try:
         distance = _pencil_distance_to_unit_circle(game)
-        gap = f"; the symplectic pencil's eigenvalues come within {distance:.3g} of the unit circle"
+        gap = (
+            "; the symplectic pencil has eigenvalues on the unit circle to working precision"
+            if distance == 0
+            else f"; the symplectic pencil's eigenvalues come within {distance:.3g} of the unit circle"
+        )
         clear = distance > PENCIL_GAP and is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
         cond = _stable_basis_condition(game) if clear else 0.0
     except (np.linalg.LinAlgError, ValueError):

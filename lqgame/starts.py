@@ -35,7 +35,7 @@ import scipy.linalg as sla
 
 from . import validation as check
 from .assumption import AssumptionReport, assumption_report, side_gap, side_tolerance
-from .errors import PLAYER_WORDS, AssumptionError, InvalidOptionError, NotStabilizingError
+from .errors import PLAYER_WORDS, AssumptionError, InvalidOptionError, NotStabilizingError, Option
 from .followers import respond
 from .frame import Frame
 from .game import LQGame
@@ -565,7 +565,9 @@ def auto_start(
     try:
         report.require(leader)
     except AssumptionError as exc:
-        raise AssumptionError(f"init='auto' needs the leader's side of Assumption 1: {exc}") from None
+        raise AssumptionError(
+            "{init} needs the leader's side of Assumption 1: {why}", init=Option("init", "auto"), why=str(exc)
+        ) from None
     shape = (game.m2, game.n) if leader == "L" else (game.m1, game.n)
     zero = np.zeros(shape)
     if admissibility(game, leader, zero, report).admissible:
@@ -591,4 +593,6 @@ def auto_start(
         if policy is not None:
             return policy
         failures.append(f"the {path!r} path {why}")
-    raise AssumptionError("init='auto' found no admissible start: " + "; ".join(failures))
+    raise AssumptionError(
+        "{init} found no admissible start: {why}", init=Option("init", "auto"), why="; ".join(failures)
+    )

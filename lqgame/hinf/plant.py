@@ -54,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidGameError, InvalidOptionError
+from ..errors import InvalidGameError, InvalidOptionError, count_of
 from ..game import LQGame, as_matrix
 from ..linalg import readonly, symmetrize
 from ..riccati import solve_follower_riccati
@@ -111,7 +111,8 @@ def _feedthrough(name: str, M, rows: tuple[str, int], cols: tuple[str, int]) -> 
     M = np.zeros(shape) if M is None else as_matrix(name, M)
     if M.shape != shape:
         raise InvalidGameError(
-            f"{name}: expected shape {shape} ({rows[0]} has {rows[1]} rows, {cols[0]} {cols[1]} columns); "
+            f"{name}: expected shape {shape} ({rows[0]} has {count_of(rows[1], 'row')}, {cols[0]} "
+            f"{count_of(cols[1], 'column')}); "
             f"found shape {M.shape}"
         )
     return M

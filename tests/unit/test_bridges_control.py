@@ -683,7 +683,7 @@ def test_between_two_certified_answers_the_smaller_residual_decides():
         (
             lambda d: d.dlqe(np.eye(2), np.ones((2, 1)), np.eye(2), np.eye(2), np.eye(2)),
             "ControlDimension",
-            r"Incompatible dimensions of QN matrix: expected shape \(1, 1\) \(G has 1 columns\); "
+            r"Incompatible dimensions of QN matrix: expected shape \(1, 1\) \(G has 1 column\); "
             r"found \(2, 2\)",
         ),
     ],

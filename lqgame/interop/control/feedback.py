@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ...errors import count_of
 from .errors import ArgumentError, UnsupportedError, control_error
 from .riccati import as_control_matrix, checked_shape, riccati_solution
 
@@ -203,7 +204,7 @@ def dlqe(*args, method=None, **unknown):
     A = checked_shape(A, "A", (n, n), "the state matrix", square=True)
     G = checked_shape(G, "G", (n, g), f"A is {n}x{n}")
     C = checked_shape(C, "C", (p, n), f"A is {n}x{n}")
-    QN = checked_shape(QN, "QN", (g, g), f"G has {g} columns", symmetric=True)
+    QN = checked_shape(QN, "QN", (g, g), f"G has {count_of(g, 'column')}", symmetric=True)
     RN = checked_shape(RN, "RN", (p, p), f"C has {p} rows", symmetric=True)
     names = ("A'", "C'", "G QN G'", "RN", "NN", "E")
     sol = riccati_solution(A.T, C.T, G @ QN @ G.T, RN, None, None, method=method, names=names)

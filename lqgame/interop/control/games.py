@@ -28,7 +28,7 @@ import scipy.linalg as sla
 
 from ... import validation as check
 from ...assumption import AssumptionReport, assumption_report
-from ...errors import AssumptionError, InvalidGameError, InvalidOptionError
+from ...errors import AssumptionError, InvalidGameError, InvalidOptionError, count_of
 from ...game import SYMMETRY_RTOL, LQGame, as_matrix
 from ...linalg import EPS
 
@@ -275,11 +275,13 @@ def game_from_dare(
     m_u = check.positive_integer("m_u", m_u)
     if m_u >= m:
         raise InvalidOptionError(
-            f"m_u: expected an integer from 1 to {m - 1} (B has {m} columns: the first m_u are the "
-            f"minimizer's u, the rest the maximizer's w); found {m_u}"
+            f"m_u: expected an integer from 1 to {m - 1} (B has {count_of(m, 'column')}: the first m_u are "
+            f"the minimizer's u, the rest the maximizer's w); found {m_u}"
         )
     if R.shape != (m, m):
-        raise InvalidGameError(f"R: expected shape ({m}, {m}) (B has {m} columns); found shape {R.shape}")
+        raise InvalidGameError(
+            f"R: expected shape ({m}, {m}) (B has {count_of(m, 'column')}); found shape {R.shape}"
+        )
     S = np.zeros((n, m)) if S is None else as_matrix("S", S)
     if S.shape != (n, m):
         raise InvalidGameError(f"S: expected shape ({n}, {m}) (the shape of B); found shape {S.shape}")

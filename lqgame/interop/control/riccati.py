@@ -38,7 +38,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import scipy.linalg as sla
 
-from ...errors import AssumptionError, InvalidGameError, NotStabilizingError
+from ...errors import AssumptionError, InvalidGameError, NotStabilizingError, count_of
 from ...game import SYMMETRY_RTOL, LQGame, as_matrix
 from ...linalg import EPS, solve_value_lyapunov, symmetrize, term_magnitude
 from ...riccati import RESIDUAL_RTOL
@@ -188,7 +188,7 @@ def _arguments(A, B, Q, R, S, E, names) -> tuple[np.ndarray, ...]:
     A = checked_shape(A, nA, (n, n), "the state matrix", square=True)
     B = checked_shape(B, nB, (n, m), f"{nA} is {n}x{n}")
     Q = checked_shape(Q, nQ, (n, n), f"{nA} is {n}x{n}", symmetric=True)
-    R = checked_shape(R, nR, (m, m), f"{nB} has {m} columns", symmetric=True)
+    R = checked_shape(R, nR, (m, m), f"{nB} has {count_of(m, 'column')}", symmetric=True)
     if E is not None:
         E = checked_shape(as_control_matrix(nE, E), nE, (n, n), f"{nA} is {n}x{n}", square=True)
     S = (
