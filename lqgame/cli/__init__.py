@@ -46,6 +46,7 @@ import warnings
 from collections.abc import Sequence
 
 from ..errors import LQGameError
+from .bundled import export_text, run_systems
 from .commands import observers, read_game, run_check, run_solve
 from .exits import (
     EXIT_ASSUMPTION,
@@ -61,7 +62,9 @@ from .exits import (
     write,
 )
 from .hinf import run_hinf
-from .parser import PROG, UsageError, build_parser
+from .parser import PROG, UsageError, build_parser, check_combinations
+from .paths import check_output_path, write_text_file
+from .progress import terminal_progress
 
 __all__ = [
     "main",
@@ -77,6 +80,85 @@ __all__ = [
 ]
 
 
+COMMANDS = ("solve", "check", "hinf", "systems", "export")
+
+
+def _prepare(args) -> None:
+    """Every check that needs no input read and no computation: combinations of options, output paths."""
+    check_combinations(args)
+    if getattr(args, "record", None):
+        check_output_path("--record", args.record)
+    if args.command == "export" and args.file is not None:
+        check_output_path("export FILE", args.file, replace=args.force)
+
+
+def _run_export(args) -> tuple[int, dict, str]:
+    """``lqgame export NAME [FILE]``: the JSON file of a bundled name, to FILE or standard output."""
+    text = export_text(args.name)
+    if args.file is None:
+        return EXIT_OK, {}, text
+    write_text_file("export FILE", args.file, text)
+    return EXIT_OK, {}, f"wrote {args.name} to {args.file}"
+
+
+def _dispatch(args, stdin, progress) -> tuple[int, dict, str]:
+    """Run the command ``args.command``: ``(exit code, JSON object, summary)``."""
+    if args.command == "hinf":
+        return run_hinf(args, stdin, progress)
+    if args.command == "systems":
+        return run_systems(args)
+    if args.command == "export":
+        return _run_export(args)
+    game = read_game(args.game, stdin)
+    if args.command == "solve":
+        return run_solve(args, game, progress)
+    return run_check(args, game)
+
+
+def _print(args, outcome, notes, stdout, stderr, prog: str) -> int:
+    """Print the outcome (JSON or summary, with the run's warnings) and its one line on stderr."""
+    code, payload, summary = outcome
+    if getattr(args, "json", False):
+        if notes:
+            payload["warnings"] = notes
+        write(stdout, json.dumps(payload, allow_nan=False))
+    else:
+        if notes:
+            summary += f"\n  numerical warnings during the run ({len(notes)} kinds): {notes[0]}"
+        write(stdout, summary)
+    if "error" in payload:  # one line naming the problem, beside the printed result
+        write(stderr, f"{prog}: error: {payload['error']['message']}")
+    elif code == EXIT_NOT_CONVERGED:
+        write(stderr, f"{prog}: not converged: {payload['reason']}")
+    return code
+
+
+def _run(args, streams, prog: str) -> int:
+    """Prepare, run and print the parsed command under a terminal's progress line (erased before printing)."""
+    stdin, stdout, stderr = streams
+    _prepare(args)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        progress = terminal_progress(stderr, prog, getattr(args, "quiet", False))
+        try:
+            outcome = _dispatch(args, stdin, progress)
+        finally:
+            if progress is not None:
+                progress.close()
+    notes = sorted({one_line(f"{w.category.__name__}: {w.message}") for w in caught})
+    return _print(args, outcome, notes, stdout, stderr, prog)
+
+
+def _usage_message(exc: UsageError) -> str:
+    message = str(exc).split(": ", 1)[-1]
+    if "required: COMMAND" in message:
+        return (
+            "expected a command: solve or check for a game, hinf for a plant, systems to list the bundled "
+            "ones, export to write one out (see lqgame --help)"
+        )
+    return message
+
+
 def main(argv: Sequence[str] | None = None, *, stdin=None, stdout=None, stderr=None) -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
@@ -85,6 +167,18 @@ def main(argv: Sequence[str] | None = None, *, stdin=None, stdout=None, stderr=N
     ``--json``, an ``{"error": {"kind", "message"}}`` object on ``stdout``.
     Numerical warnings raised during the run are collected and reported in
     the output (``"warnings"`` in JSON) instead of being printed.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program's name.
+    stdin, stdout, stderr : file-like, optional
+        The streams (default the process's); progress is drawn on ``stderr`` when it is a terminal.
+
+    Returns
+    -------
+    int
+        The exit code (the module's table).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     stdin = sys.stdin if stdin is None else stdin
@@ -92,58 +186,33 @@ def main(argv: Sequence[str] | None = None, *, stdin=None, stdout=None, stderr=N
     stderr = sys.stderr if stderr is None else stderr
     # known before parsing, so that a usage error can still be reported as JSON
     as_json = "--json" in argv[: argv.index("--") if "--" in argv else len(argv)]
-    command = next((a for a in argv if a in ("solve", "check", "hinf")), None)
+    command = next((a for a in argv if a in COMMANDS), None)
     prog = f"{PROG} {command}" if command else PROG
 
     def report_failure(f: Failure) -> int:
         try:
             if as_json:
-                write(
-                    stdout,
-                    json.dumps({"error": {"kind": f.kind, "message": f.message}, **f.extra}, allow_nan=False),
-                )
+                obj = {"error": {"kind": f.kind, "message": f.message}, **f.extra}
+                write(stdout, json.dumps(obj, allow_nan=False))
             write(stderr, f"{prog}: error: {f.message}")
         except (BrokenPipeError, OSError):
             pass
         return f.code
 
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                args = build_parser().parse_args(argv)
-            except UsageError as exc:
-                message = str(exc).split(": ", 1)[-1]
-                if "required: COMMAND" in message:
-                    message = (
-                        "expected a command: solve or check for a game, hinf for a plant (see lqgame --help)"
-                    )
-                return report_failure(Failure(EXIT_INVALID_INPUT, "invalid-input", message))
-            try:
-                if args.command == "hinf":
-                    code, payload, summary = run_hinf(args, stdin)
-                else:
-                    game = read_game(args.game, stdin)
-                    run = run_solve if args.command == "solve" else run_check
-                    code, payload, summary = run(args, game)
-            except LQGameError as exc:
-                return report_failure(Failure(exit_code(exc), exc.kind, str(exc)))
-            except Failure as f:
-                return report_failure(f)
-        notes = sorted({one_line(f"{w.category.__name__}: {w.message}") for w in caught})
-        if as_json:
-            if notes:
-                payload["warnings"] = notes
-            write(stdout, json.dumps(payload, allow_nan=False))
-        else:
-            if notes:
-                summary += f"\n  numerical warnings during the run ({len(notes)} kinds): {notes[0]}"
-            write(stdout, summary)
-        if code == EXIT_ASSUMPTION or code == EXIT_NOT_CONVERGED:
-            # one line naming the problem, beside the printed result
-            what = payload.get("error", {}).get("message") if code == EXIT_ASSUMPTION else payload["reason"]
-            write(stderr, f"{prog}: {'error' if code == EXIT_ASSUMPTION else 'not converged'}: {what}")
-        return code
+        try:
+            args = build_parser().parse_args(argv)
+        except UsageError as exc:
+            return report_failure(Failure(EXIT_INVALID_INPUT, "invalid-input", _usage_message(exc)))
+        try:
+            return _run(args, (stdin, stdout, stderr), prog)
+        except UsageError as exc:
+            return report_failure(Failure(EXIT_INVALID_INPUT, "invalid-input", _usage_message(exc)))
+        except LQGameError as exc:
+            exc = exc.for_command_line()
+            return report_failure(Failure(exit_code(exc), exc.kind, str(exc)))
+        except Failure as f:
+            return report_failure(f)
     except KeyboardInterrupt:
         return report_failure(Failure(EXIT_INTERRUPTED, "interrupted", "interrupted"))
     except BrokenPipeError:
@@ -159,6 +228,6 @@ def main(argv: Sequence[str] | None = None, *, stdin=None, stdout=None, stderr=N
             Failure(
                 EXIT_INTERNAL,
                 "internal",
-                f"internal error ({type(exc).__name__}: {exc}); please report it with the game file",
+                f"internal error ({type(exc).__name__}: {exc}); please report it with the input file",
             )
         )

@@ -11,7 +11,16 @@ from ..game import MAX_GAME_FILE_BYTES, LQGame, load_game, parse_game
 from ..results import Iterate
 from ..riccati import solve_gare
 from ..solve import solve
-from .exits import EXIT_ASSUMPTION, EXIT_NOT_CONVERGED, EXIT_OK, Failure, exit_code, one_line
+from .bundled import bundled_game
+from .exits import (
+    EXIT_ASSUMPTION,
+    EXIT_INVALID_INPUT,
+    EXIT_NOT_CONVERGED,
+    EXIT_OK,
+    Failure,
+    exit_code,
+    one_line,
+)
 from .output import game_json, iterate_json, report_json, result_json, summary_check, summary_solve
 
 __all__ = ["observers", "read_game", "run_solve", "run_check"]
@@ -67,8 +76,21 @@ def _fan_out(callbacks: Sequence[Callable[[Iterate], None]]) -> Callable[[Iterat
 
 
 def read_game(path: str, stdin) -> LQGame:
-    """The game of ``path``, or of standard input for ``-``: bytes when the stream has them, so that
-    invalid UTF-8 is reported as such (a text stream in a non-UTF-8 locale would replace it)."""
+    """The game of ``path``, a bundled game's name, or standard input for ``-``.
+
+    Standard input is read as bytes when the stream has them, so that invalid UTF-8 is reported as
+    such (a text stream in a non-UTF-8 locale would replace it).
+
+    Parameters
+    ----------
+    path : str
+        The ``GAME.json`` argument.
+    stdin : file-like or None
+        The command's standard input.
+    """
+    bundled = bundled_game(path)
+    if bundled is not None:
+        return bundled
     if path != "-":
         return load_game(path)
     if stdin is None:  # the process was started with its standard input closed
@@ -83,8 +105,23 @@ def read_game(path: str, stdin) -> LQGame:
     return parse_game(data, source="<stdin>", noun="input")
 
 
-def run_solve(args: argparse.Namespace, game: LQGame) -> tuple[int, dict, str]:
+def run_solve(args: argparse.Namespace, game: LQGame, progress=None) -> tuple[int, dict, str]:
+    """``lqgame solve``: the run, its observers closed whatever the outcome, the result.
+
+    A side file that fails when its observer is closed (the recording) does not lose the result: it is
+    printed, with the failure as the JSON's ``error`` and exit 2 (:func:`close_observers`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+    game : LQGame
+        The game read.
+    progress : callable, optional
+        The terminal's progress callback.
+    """
     callbacks = observers(args, game)
+    failed = None
     try:
         result = solve(
             game,
@@ -98,19 +135,47 @@ def run_solve(args: argparse.Namespace, game: LQGame) -> tuple[int, dict, str]:
             check=args.check,
             zeta=args.zeta,
             callback=_fan_out(callbacks),
+            progress=progress,
         )
     except LQGameError as exc:
         history = getattr(exc, "history", ())
         extra = {"history": [iterate_json(it) for it in history]} if history else {}
         raise Failure(exit_code(exc), exc.kind, str(exc), extra) from None
     finally:
-        for cb in callbacks:
-            close = getattr(cb, "close", None)
-            if close is not None:
-                close()
+        failed = close_observers(callbacks)
     code = EXIT_OK if result.converged else EXIT_NOT_CONVERGED
     payload = {**result_json(result, args), "game": game_json(game)}
-    return code, payload, summary_solve(result, args, game)
+    summary = summary_solve(result, args, game)
+    if failed is not None:
+        message = one_line(f"{failed}; the result of the run is printed")
+        return (
+            EXIT_INVALID_INPUT,
+            {"error": {"kind": "invalid-input", "message": message}, **payload},
+            summary,
+        )
+    return code, payload, summary
+
+
+def close_observers(callbacks) -> str | None:
+    """Close every observer that has ``close()``; the first failure's message, or ``None``.
+
+    Parameters
+    ----------
+    callbacks : list of callable
+        The run's observers.
+    """
+    failed = None
+    for cb in callbacks:
+        close = getattr(cb, "close", None)
+        if close is None:
+            continue
+        try:
+            close()
+        except OSError as exc:
+            failed = failed or f"--record: cannot write the recording ({exc.strerror or exc})"
+        except LQGameError as exc:
+            failed = failed or str(exc)
+    return failed
 
 
 def run_check(args: argparse.Namespace, game: LQGame) -> tuple[int, dict, str]:

@@ -6,6 +6,8 @@ import argparse
 import json
 
 from ..errors import InvalidGameError, InvalidOptionError, LQGameError
+from ..monitor import Progress
+from .bundled import bundled_plant
 from .exits import EXIT_NOT_CONVERGED, EXIT_OK
 from .output import format_matrix, matrix, number
 
@@ -14,16 +16,26 @@ __all__ = ["HINF_DEFAULT_LEVEL", "read_system", "run_hinf"]
 
 #: the keys of a plant file: required, then optional
 _SYSTEM_KEYS = ("A", "Bw", "Bu", "C1", "D12")
-_SYSTEM_OPTIONAL = ("D11", "C2", "D21", "D22", "dt", "name")
+_SYSTEM_OPTIONAL = ("D11", "C2", "D21", "D22", "dt", "name", "source")
 #: the level designed for when --gamma is not given, in units of gamma_hi
 HINF_DEFAULT_LEVEL = 1.1
 
 
 def read_system(path: str, stdin):
-    """The plant of a plant file (``-``: standard input), validated; errors name the file and the key."""
+    """The plant of a plant file (``-``: standard input) or a bundled system, validated (errors name the key).
 
+    Parameters
+    ----------
+    path : str
+        The ``SYSTEM.json`` argument.
+    stdin : file-like
+        The command's standard input.
+    """
     from ..hinf import Plant, as_plant
 
+    bundled = bundled_plant(path)
+    if bundled is not None:
+        return bundled
     where = "<stdin>" if path == "-" else path
     try:
         if path == "-":
@@ -158,13 +170,45 @@ def _summary_hinf(design, opt) -> str:
     return "\n".join(lines)
 
 
-def run_hinf(args: argparse.Namespace, stdin) -> tuple[int, dict, str]:
-    """``lqgame hinf``: the bracket of gamma*, then the design at ``--gamma`` (default 1.1 gamma_hi); output
-    feedback when the plant file has a measurement (``C2``, ``D21``) and ``--state-feedback`` is not given."""
+def _information(plant, args: argparse.Namespace) -> tuple[str, str | None]:
+    """The pattern designed for, and why a measured plant gets a state feedback (``None`` if it does not).
+
+    Output feedback when the plant has a measurement (``C2``, ``D21``), ``--state-feedback`` is not
+    given and the output-feedback standing assumptions hold; a measured plant whose filter-side
+    assumptions fail (as on most bundled systems) gets a state feedback, and the summary says why.
+    """
+    from ..hinf.standing import standing_assumptions
+
+    if not plant.measured or args.state_feedback:
+        return "state", None
+    failures = standing_assumptions(plant, information="output").failures
+    if not failures:
+        return "output", None
+    name, reason = failures[0]
+    return "state", (
+        f"the plant has a measurement, but the output-feedback standing assumption '{name}' fails "
+        f"({reason}): a state feedback is designed"
+    )
+
+
+def run_hinf(args: argparse.Namespace, stdin, progress=None) -> tuple[int, dict, str]:
+    """``lqgame hinf``: the bracket of gamma*, then the design at ``--gamma`` (default 1.1 gamma_hi).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+    stdin : file-like
+        The command's standard input (``-``).
+    progress : callable, optional
+        The terminal's progress callback.
+    """
     from ..hinf import optimal_level, synthesize
 
     plant = read_system(args.system, stdin)
-    information = "output" if plant.measured and not args.state_feedback else "state"
+    if progress is not None:
+        progress(Progress(stage="standing assumptions"))
+    information, why_state = _information(plant, args)
     if information == "output" and args.method != "exact":
         raise InvalidOptionError(
             f"--method {args.method}: the leaders design state feedback; the plant file has C2 and D21, so "
@@ -172,9 +216,18 @@ def run_hinf(args: argparse.Namespace, stdin) -> tuple[int, dict, str]:
         )
     if information == "state" and plant.measured:
         plant = plant.without_measurement()
-    opt = optimal_level(plant, information=information, rtol=1e-6 if args.rtol is None else args.rtol)
+    rtol = 1e-6 if args.rtol is None else args.rtol
+    opt = optimal_level(plant, information=information, rtol=rtol, progress=progress)
     gamma = HINF_DEFAULT_LEVEL * opt.gamma_hi if args.gamma is None else args.gamma
-    extra = {} if args.method == "exact" else {"tol": args.tol, "max_iter": args.max_iter}
-    design = synthesize(plant, gamma, information=information, method=args.method, bracket=opt, **extra)
+    extra = {}
+    if args.method != "exact":
+        extra = {"tol": 1e-10 if args.tol is None else args.tol, "max_iter": args.max_iter or 10_000}
+    design = synthesize(
+        plant, gamma, information=information, method=args.method, bracket=opt, progress=progress, **extra
+    )
     code = EXIT_OK if design.converged and opt.converged else EXIT_NOT_CONVERGED
-    return code, _design_json(design, opt), _summary_hinf(design, opt)
+    payload, summary = _design_json(design, opt), _summary_hinf(design, opt)
+    if why_state is not None:
+        payload["state_feedback_because"] = why_state
+        summary = f"{why_state}\n{summary}"
+    return code, payload, summary

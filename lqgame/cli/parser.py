@@ -6,6 +6,8 @@ import argparse
 import math
 from collections.abc import Callable
 
+import numpy as np
+
 from .. import __version__
 from ..followers import FOLLOWERS
 from ..leaders import LEADERS, UPDATES
@@ -48,6 +50,19 @@ _nonnegative_float = _number(
     float, lambda v: math.isfinite(v) and v >= 0, "a non-negative number", "a non-negative finite number"
 )
 _positive_int = _number(int, lambda v: v >= 1, "a positive integer", "a positive integer")
+_relative_tol = _number(
+    float, lambda v: 0 < v < 1, "a positive number", "a relative tolerance in (0, 1) (1 or more stops at the start)"
+)
+#: the levels whose square, and products of two such squares (the norms the eigenvalue solvers form),
+#: double precision holds: (smallest normal)^(1/4) <= gamma <= (largest finite)^(1/4)
+GAMMA_RANGE = (float(np.finfo(float).tiny) ** 0.25, float(np.finfo(float).max) ** 0.25)
+_level = _number(
+    float,
+    lambda v: GAMMA_RANGE[0] <= v <= GAMMA_RANGE[1],
+    "a positive number",
+    f"a level from {GAMMA_RANGE[0]:.3g} to {GAMMA_RANGE[1]:.3g} (beyond, gamma^2 times the data's size "
+    "leaves double precision)",
+)
 
 
 def _rrd_path(text: str) -> str:
@@ -56,14 +71,24 @@ def _rrd_path(text: str) -> str:
     return text
 
 
+def _add_output_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress on standard error (it shows only on a terminal)",
+    )
+
+
 def _add_game_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "game",
         metavar="GAME.json",
         help="game file: a JSON object with keys A, B1, B2, Q, R1, R2 and optional Sigma, S1, S2, "
-        "discount ('-' reads standard input)",
+        "discount ('-' reads standard input), or a bundled game's name (lqgame systems lists them)",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    _add_output_options(p)
 
 
 def _add_solve_options(p: argparse.ArgumentParser) -> None:
@@ -97,9 +122,9 @@ def _add_solve_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--tol",
-        type=_positive_float,
+        type=_relative_tol,
         default=1e-10,
-        help="relative tolerance on the leader's natural gradient; default 1e-10",
+        help="relative tolerance on the estimated distance to the equilibrium, in (0, 1); default 1e-10",
     )
     p.add_argument("--max-iter", type=_positive_int, metavar="N", help="most leader updates; default 10000")
     p.add_argument(
@@ -146,7 +171,28 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_game_argument(p_check)
     _add_hinf_parser(sub)
+    _add_data_parsers(sub)
     return parser
+
+
+def _add_data_parsers(sub) -> None:
+    """``lqgame systems [--json]`` and ``lqgame export NAME [FILE] [--force]``."""
+    p = sub.add_parser(
+        "systems",
+        help="list the bundled systems and example games",
+        description="List the bundled systems (n, input and output sizes, the standing assumptions, "
+        "gamma* where they hold) and the example games, from the committed table.",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p = sub.add_parser(
+        "export",
+        help="write a bundled system or game out as the JSON file the commands read",
+        description="Write the bundled system or example game NAME as a plant file (hinf) or a game file "
+        "(solve, check), to FILE or to standard output.",
+    )
+    p.add_argument("name", metavar="NAME", help="a bundled system or game (lqgame systems lists them)")
+    p.add_argument("file", metavar="FILE", nargs="?", help="where to write it; default standard output")
+    p.add_argument("--force", action="store_true", help="replace FILE if it exists")
 
 
 def _add_hinf_parser(sub) -> None:
@@ -163,12 +209,11 @@ def _add_hinf_parser(sub) -> None:
         "system",
         metavar="SYSTEM.json",
         help="plant file: a JSON object with keys A, Bw, Bu, C1, D12 and optional D11 (zero), C2 and D21 "
-        "(the measurement y = C2 x + D21 w + D22 u), D22 (zero), dt, name ('-' reads standard input)",
+        "(the measurement y = C2 x + D21 w + D22 u), D22 (zero), dt, name, source ('-' reads standard "
+        "input), or a bundled system's name, sampled at 0.1 s (lqgame systems lists them)",
     )
     level = p.add_mutually_exclusive_group()
-    level.add_argument(
-        "--gamma", type=_positive_float, metavar="G", help="the level to design for (> gamma*)"
-    )
+    level.add_argument("--gamma", type=_level, metavar="G", help="the level to design for (> gamma*)")
     level.add_argument(
         "--rtol",
         type=_number(float, lambda v: 0 < v < 1, "a number", "a number in (0, 1)"),
@@ -181,13 +226,51 @@ def _add_hinf_parser(sub) -> None:
         default="exact",
         help="exact (the certified GARE) or a K-leader by gamma-continuation; default exact",
     )
-    p.add_argument("--tol", type=_positive_float, default=1e-10, help="the leader's tolerance per level")
     p.add_argument(
-        "--max-iter", type=_positive_int, default=10_000, metavar="N", help="leader updates per level"
+        "--tol", type=_relative_tol, help="the leader's tolerance per level (leaders only); default 1e-10"
+    )
+    p.add_argument(
+        "--max-iter",
+        type=_positive_int,
+        metavar="N",
+        help="leader updates per level (leaders only); default 10000",
     )
     p.add_argument(
         "--state-feedback",
         action="store_true",
         help="design a state feedback even when the file has C2 and D21 (they are then ignored)",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+    _add_output_options(p)
+
+
+def _given(args: argparse.Namespace, name: str) -> bool:
+    return getattr(args, name, None) is not None
+
+
+def check_combinations(args: argparse.Namespace) -> None:
+    """Refuse, by flag, an option that has no effect with the others given (before any work).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Raises
+    ------
+    UsageError
+        ``--zeta`` without ``--update projected-gradient``; ``hinf --tol`` or ``--max-iter`` with
+        ``--method exact``.
+    """
+    if args.command == "solve" and _given(args, "zeta") and args.update != "projected-gradient":
+        raise UsageError(
+            f"{PROG} solve: --zeta: applies to --update projected-gradient only (the set Omega it "
+            f"bounds); found --update {args.update}"
+        )
+    if args.command == "hinf" and args.method == "exact":
+        given = [flag for flag, name in (("--tol", "tol"), ("--max-iter", "max_iter")) if _given(args, name)]
+        if given:
+            raise UsageError(
+                f"{PROG} hinf: {' and '.join(given)}: {'apply' if len(given) > 1 else 'applies'} to the "
+                "leaders (--method quasi-newton or natural-gradient); --method exact solves the certified "
+                "GARE and takes none"
+            )

@@ -250,7 +250,7 @@ BAD_OPTIONS = [
     (["--init", "one"], "argument --init: invalid choice: 'one'"),
     (["--frobnicate"], "unrecognized arguments: --frobnicate"),
     # valid one by one, invalid together: the library refuses the combination
-    (["--zeta", "0.1"], "zeta: only the projected-gradient update takes zeta"),
+    (["--zeta", "0.1"], "--zeta: applies to --update projected-gradient only"),
     (["--leader", "K", "--update", "projected-gradient"], "it has no K-leader form"),
 ]
 

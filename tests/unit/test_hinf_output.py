@@ -428,7 +428,10 @@ def test_cli_output_feedback_json():
 
 def test_cli_output_feedback_names_the_failing_assumption_and_state_feedback_still_runs():
     code, out, err = _run(["hinf", "-", "--json"], _file("he1"))
-    assert code == 3 and "output-feedback standing assumption 'D21 full row rank' fails" in err
+    assert code == 0 and err == "", err
+    because = json.loads(out)["state_feedback_because"]
+    assert json.loads(out)["information"] == "state"
+    assert "output-feedback standing assumption 'D21 full row rank' fails" in because
     code, out, err = _run(["hinf", "-", "--json", "--state-feedback"], _file("he1"))
     assert code == 0, err
     assert json.loads(out)["information"] == "state" and json.loads(out)["convention"] == "u = -K x, w = L x"
