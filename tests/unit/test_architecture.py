@@ -43,6 +43,7 @@ LAYERS = {
     "lqgame.errors": 0,
     "lqgame.validation": 0,
     "lqgame.threads": 0,
+    "lqgame.monitor": 0,
     "lqgame.linalg": 1,
     "lqgame.progress": 1,
     "lqgame.game": 1,
