@@ -51,7 +51,10 @@ _nonnegative_float = _number(
 )
 _positive_int = _number(int, lambda v: v >= 1, "a positive integer", "a positive integer")
 _relative_tol = _number(
-    float, lambda v: 0 < v < 1, "a positive number", "a relative tolerance in (0, 1) (1 or more stops at the start)"
+    float,
+    lambda v: 0 < v < 1,
+    "a positive number",
+    "a relative tolerance in (0, 1) (1 or more stops at the start)",
 )
 #: the levels whose square, and products of two such squares (the norms the eigenvalue solvers form),
 #: double precision holds: (smallest normal)^(1/4) <= gamma <= (largest finite)^(1/4)

@@ -11,6 +11,7 @@ script or a CI log stays byte for byte what it was.
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 
@@ -36,6 +37,14 @@ def is_terminal(stream) -> bool:
         return False
 
 
+def _columns(stream) -> int:
+    """The terminal's width in columns, 0 when it reports none."""
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, ValueError, OSError):
+        return 0
+
+
 class TerminalProgress:
     """A ``progress=`` callback that draws each event on one tqdm line of ``stream``.
 
@@ -52,9 +61,13 @@ class TerminalProgress:
 
         self.prog = prog
         self.started = time.monotonic()
+        # the line follows the terminal's size; tqdm draws nothing on a terminal that reports none (a
+        # fresh pseudo-terminal: 0 x 0), which gets the conventional 80 x 24 instead
+        known = _columns(stream) > 0
         self.bar = tqdm(
-            file=stream, bar_format="{desc}", leave=False, dynamic_ncols=True, mininterval=0, delay=0
-        )
+            file=stream, bar_format="{desc}", leave=False, mininterval=0,
+            dynamic_ncols=known, ncols=None if known else 80, nrows=None if known else 24,
+        )  # fmt: skip
         self.event = Progress(stage="starting")
         self.lock = threading.Lock()
         self.done = threading.Event()
