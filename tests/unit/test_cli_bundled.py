@@ -1,4 +1,4 @@
-"""Bundled data by name (``lqgame solve zhang_case1``, ``lqgame hinf he1``), ``lqgame systems``, ``export``."""
+"""Bundled data by name (``lqgame solve zhang_case1``, ``lqgame hinf he1``), ``systems``, ``export``."""
 
 import io
 import json
