@@ -138,6 +138,7 @@ def run_solve(args: argparse.Namespace, game: LQGame, progress=None) -> tuple[in
             progress=progress,
         )
     except LQGameError as exc:
+        exc = exc.for_command_line()
         history = getattr(exc, "history", ())
         extra = {"history": [iterate_json(it) for it in history]} if history else {}
         raise Failure(exit_code(exc), exc.kind, str(exc), extra) from None
