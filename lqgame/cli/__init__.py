@@ -1,4 +1,4 @@
-"""The ``lqgame`` command: solve a game file, or check it against Assumption 1.
+"""The ``lqgame`` command: solve or check a game, design an H-infinity controller, list or export data.
 
 Usage::
 
@@ -6,11 +6,15 @@ Usage::
                            [--tol TOL] [--max-iter N] [--init zero|auto] [--no-check] [--json]
                            [--record FILE.rrd]
     lqgame check GAME.json [--json]
+    lqgame systems [--json]
+    lqgame export NAME [FILE] [--force]
     lqgame hinf SYSTEM.json [--gamma G | --rtol R] [--method M] [--tol TOL] [--max-iter N]
                             [--state-feedback] [--json]
 
-``GAME.json`` is a game file (:func:`lqgame.load_game`); ``-`` reads it from
-standard input. ``SYSTEM.json`` is a plant file for ``hinf`` (a JSON object with keys ``A, Bw,
+``GAME.json`` is a game file (:func:`lqgame.load_game`) or a bundled game's name; ``-`` reads it
+from standard input. Every command but ``systems`` and ``export`` takes ``--quiet`` (no progress;
+progress is drawn on standard error only when it is a terminal, :mod:`lqgame.cli.progress`).
+``SYSTEM.json`` is a plant file for ``hinf`` (a JSON object with keys ``A, Bw,
 Bu, C1, D12`` and optional ``D11``, ``C2``, ``D21``, ``D22``, ``dt``, ``name``; with ``C2`` and
 ``D21`` the design is an output feedback; documented on the H-infinity page). Exit codes:
 
