@@ -395,12 +395,12 @@ GOOD = {
         (
             "D12",
             np.ones((2, 1)),
-            r"D12: expected shape \(3, 1\) \(C1 has 3 rows, Bu 1 columns\); found shape \(2, 1\)",
+            r"D12: expected shape \(3, 1\) \(C1 has 3 rows, Bu 1 column\); found shape \(2, 1\)",
         ),
         (
             "D11",
             np.ones((3, 2)),
-            r"D11: expected shape \(3, 1\) \(C1 has 3 rows, Bw 1 columns\); found shape \(3, 2\)",
+            r"D11: expected shape \(3, 1\) \(C1 has 3 rows, Bw 1 column\); found shape \(3, 2\)",
         ),
         ("A", [[1.0, np.nan], [0.0, 1.0]], r"A: expected finite entries; found nan at index \(0, 1\)"),
         ("C2", np.ones((1, 2)), r"D21: expected with C2"),
