@@ -63,7 +63,7 @@ def _bracket(plant, information: str) -> dict:
     opt, t = _timed(lambda: optimal_level(plant, information=information))
     return {
         "gamma_lo": opt.gamma_lo, "gamma_hi": opt.gamma_hi, "lo_failed": opt.lo_test.failed,
-        "lo_reason": opt.lo_reason, "tests": opt.tests, "converged": opt.converged, "time": t,
+        "lo_reason": opt.lo_reason, "tests": opt.bracket_tests, "converged": opt.converged, "time": t,
     }  # fmt: skip
 
 

@@ -73,7 +73,8 @@ def _search_with(s, solver: str, reference) -> dict:
     except lqgame.LQGameError as exc:
         return {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
     agree = opt.gamma_lo <= reference.gamma_hi and reference.gamma_lo <= opt.gamma_hi
-    return {"ok": True, "time": t, "bracket": list(opt.bracket), "tests": opt.tests, "overlaps_lqgame": agree}
+    tests = opt.bracket_tests
+    return {"ok": True, "time": t, "bracket": list(opt.bracket), "tests": tests, "overlaps_lqgame": agree}
 
 
 def _leader(s, gamma, opt, method: str) -> dict:
@@ -125,9 +126,10 @@ def row(name: str) -> dict:
     plant = as_plant(s)
     opt, t_search = _timed(lambda: optimal_level(s))
     out = {"name": name, "n": plant.n, "m_w": plant.m_w, "m_u": plant.m_u, "gamma_lo": opt.gamma_lo}
-    out.update(gamma_hi=opt.gamma_hi, tests=opt.tests, search_time=t_search, lo_failed=opt.lo_test.failed)
+    out.update(gamma_hi=opt.gamma_hi, tests=opt.bracket_tests, search_time=t_search)
+    out.update(lo_failed=opt.lo_test.failed)
     out.update(
-        lqr_norm=opt.lqr_norm, lower_bound=opt.lower_bound, levels_tested=[list(x) for x in opt.levels]
+        lqr_norm=opt.lqr_norm, lower_bound=opt.lower_bound, levels_tested=[list(x) for x in opt.levels_tested]
     )
     if plant.n <= SEARCH_MAX_N:
         out["search_scipy"] = _search_with(s, "scipy", opt)

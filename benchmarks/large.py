@@ -150,7 +150,7 @@ def _call(method: str, problem, gamma: float | None):
         b = optimal_level(problem)
         if not b.converged:
             raise AssertionError(f"optimal_level did not converge: {b.reason}")
-        return None, {"gamma_lo": b.gamma_lo, "gamma_hi": b.gamma_hi, "tests": b.tests}
+        return None, {"gamma_lo": b.gamma_lo, "gamma_hi": b.gamma_hi, "tests": b.bracket_tests}
     if method == "gamma-scipy":  # scipy on the plant's game at the level the search found
         return sla.solve_discrete_are(*stacked(problem.game(gamma))), {}
     raise ValueError(f"method: expected scipy, gare, solve, gamma or gamma-scipy; found {method!r}")

@@ -11,8 +11,8 @@ forms ``U_i = R1 M_i - B1' X_i A_i`` and updates
 - ``"quasi-newton"`` (Theorem 6.2, Hewer, ERRATA 11):
   ``M_{i+1} = (R1 + B1'X_iB1)^{-1} B1'X_i A_L``;
 - ``"gradient"`` (Theorem 6.3, ERRATA 12): ``M_{i+1} = M_i - eta_i 2 U_i Y_i``, ``eta_i`` from a
-  backtracking line search (``step="backtracking"``) or from Appendix B's rule as corrected in
-  ERRATA 12 (``step="theory"``).
+  backtracking line search (``step_rule="backtracking"``) or from Appendix B's rule as corrected in
+  ERRATA 12 (``step_rule="theory"``).
 
 The best response of player 2 to a fixed ``K`` is the same computation on the mirrored
 game (ERRATA 13). Two entry points:
@@ -57,7 +57,7 @@ from .riccati import scipy_dare, solve_follower_riccati
 
 __all__ = [
     "FOLLOWERS",
-    "GRADIENT_STEPS",
+    "GRADIENT_STEP_RULES",
     "BestResponse",
     "FollowerIterate",
     "Evaluation",
@@ -68,7 +68,7 @@ __all__ = [
 ]
 
 FOLLOWERS = ("exact", "gradient", "natural-gradient", "quasi-newton")
-GRADIENT_STEPS = ("backtracking", "theory")
+GRADIENT_STEP_RULES = ("backtracking", "theory")
 
 #: Armijo constant of the gradient follower's line search
 ARMIJO = 1e-4
@@ -358,19 +358,19 @@ class _Iteration:
     Y_next: np.ndarray | None = None  # the state matrix of an accepted trial, when the line search formed it
 
 
-def _quasi_newton_update(problem: _Problem, it: _Iteration, step: str):
+def _quasi_newton_update(problem: _Problem, it: _Iteration, step_rule: str):
     """Hewer's step ``M = (R1 + B1'XB1)^{-1} B1'X A_L``: ``(M_new, None, 0.5)``."""
     # numpy's solve: an m1 x m1 system, where scipy's checks cost several times the solve
     return np.linalg.solve(it.E, problem.game.B1.T @ it.ev.X @ problem.A_L), None, 0.5
 
 
-def _natural_gradient_update(problem: _Problem, it: _Iteration, step: str):
+def _natural_gradient_update(problem: _Problem, it: _Iteration, step_rule: str):
     """Theorem 6.1's step ``M - (1/(2 lambda_max(E))) 2U``: ``(M_new, None, eta)``."""
     eta = 1.0 / (2.0 * it.E_max)
     return it.M - eta * 2 * it.ev.U, None, eta
 
 
-def _gradient_update(problem: _Problem, it: _Iteration, step: str):
+def _gradient_update(problem: _Problem, it: _Iteration, step_rule: str):
     """``M - eta 2 U Y`` with Appendix B's step or a backtracking line search.
 
     Returns ``(M_new, evaluation or None, eta)``, or None when the line search found no
@@ -380,7 +380,7 @@ def _gradient_update(problem: _Problem, it: _Iteration, step: str):
     Y = solve_state_lyapunov(it.ev.A_cl, game.Sigma) if it.Y_next is None else it.Y_next
     it.Y_next = None
     G = 2 * it.ev.U @ Y
-    if step == "theory":
+    if step_rule == "theory":
         eta = _theory_step(game, problem.A_L, it.ev.X, it.ev.U, Y)
         return it.M - eta * G, None, eta
     return _backtracking(problem, it, Y, G)
@@ -462,7 +462,7 @@ def _policy_iteration(
     start: str,
     tol: float,
     max_iter: int,
-    step: str,
+    step_rule: str,
     callback,
     spectrum: bool,
 ) -> BestResponse:
@@ -473,7 +473,7 @@ def _policy_iteration(
     """
     game = problem.game
     it = _Iteration(M, first, lam_sigma=min_eig(game.Sigma) if method == "gradient" else 0.0)
-    step_rule = step if method == "gradient" else None
+    rule = step_rule if method == "gradient" else None
     last_step: float | None = None
     update = _UPDATES[method]
     floor = FloorDetector()
@@ -496,28 +496,26 @@ def _policy_iteration(
             )
         if residual <= tol:
             why = f"converged: {DISTANCE_WORDS} {residual:.3g} <= tol {tol:.3g} after {i} iterations"
-            return _answer(it, i, True, why, method, start, step_rule, spectrum)
+            return _answer(it, i, True, why, method, start, rule, spectrum)
         if floor.update(residual, it.M, it.value, trace_rounding(it.ev.X, game.Sigma)):
-            return _answer(
-                it, i, False, floor.reason(DISTANCE_WORDS, tol), method, start, step_rule, spectrum
-            )
+            return _answer(it, i, False, floor.reason(DISTANCE_WORDS, tol), method, start, rule, spectrum)
         if i == max_iter:
             why = f"max_iter={max_iter} reached with {DISTANCE_WORDS} {residual:.3g} > tol {tol:.3g}"
-            return _answer(it, i, False, why, method, start, step_rule, spectrum)
-        moved = update(problem, it, step)
+            return _answer(it, i, False, why, method, start, rule, spectrum)
+        moved = update(problem, it, step_rule)
         if moved is None:
             why = (
                 f"line search found no stabilizing decrease at iteration {i} "
                 f"({DISTANCE_WORDS} {residual:.3g} > tol {tol:.3g})"
             )
-            return _answer(it, i, False, why, method, start, step_rule, spectrum)
+            return _answer(it, i, False, why, method, start, rule, spectrum)
         M_new, new, last_step = moved
         if new is None:
             new = _evaluate(problem, M_new)  # non-finite M_new gives X None, rho inf
         if new.X is None:
             what = (
                 f"Appendix B's step eta={last_step:.3g}"
-                if step_rule == "theory"
+                if rule == "theory"
                 else "the follower's Riccati equation has no stabilizing maximal solution here"
             )
             raise NotStabilizingError(
@@ -624,7 +622,7 @@ def respond(
     warm_start: np.ndarray | None = None,
     tol: float = 1e-12,
     max_iter: int = 10_000,
-    step: str = "backtracking",
+    step_rule: str = "backtracking",
     callback: Callable[[FollowerIterate], None] | None = None,
     warm_X: np.ndarray | None = None,
     fallback_start: np.ndarray | None = None,
@@ -641,7 +639,7 @@ def respond(
     game : LQGame
     L : (m2, n) ndarray
         The leader's fixed policy.
-    method, tol, max_iter, step, callback
+    method, tol, max_iter, step_rule, callback
         As in :func:`best_response`.
     warm_start : (m1, n) ndarray, optional
         First iterate of a policy iteration, used when it is stabilizing; for ``"exact"``, the gain
@@ -679,7 +677,7 @@ def respond(
         start=start,
         tol=tol,
         max_iter=max_iter,
-        step=step,
+        step_rule=step_rule,
         callback=callback,
         spectrum=spectrum,
     )
@@ -694,7 +692,7 @@ def best_response(
     warm_start: np.ndarray | None = None,
     tol: float = 1e-12,
     max_iter: int = 10_000,
-    step: str = "backtracking",
+    step_rule: str = "backtracking",
     callback: Callable[[FollowerIterate], None] | None = None,
 ) -> BestResponse:
     """Best response of one player to the other's fixed policy.
@@ -724,8 +722,8 @@ def best_response(
         Relative stopping tolerance on ``U`` (see the module docstring).
     max_iter : int
         Maximum number of policy iterations (at least 1).
-    step : {"backtracking", "theory"}
-        Step rule of the gradient follower.
+    step_rule : {"backtracking", "theory"}
+        Step rule of the gradient follower (``step`` is always a step size ``eta`` in lqgame).
     callback : callable, optional
         Called with every :class:`FollowerIterate` (gains in the responding
         player's frame, ``X`` in the original sign convention).
@@ -740,7 +738,7 @@ def best_response(
         If the follower's system is not stabilizable, the exact Riccati
         equation has no admissible solution, or an iterate is not stabilizing.
     InvalidOptionError
-        For an unknown ``player``, ``method`` or ``step``, a non-positive ``tol``
+        For an unknown ``player``, ``method`` or ``step_rule``, a non-positive ``tol``
         or ``max_iter``, or a policy of the wrong shape.
 
     Examples
@@ -754,7 +752,7 @@ def best_response(
     """
     player = check.choice("player", player, ("K", "L"))
     method = check.choice("method", method, FOLLOWERS)
-    step = check.choice("step", step, GRADIENT_STEPS)
+    step_rule = check.choice("step_rule", step_rule, GRADIENT_STEP_RULES)
     tol = check.positive_number("tol", tol)
     max_iter = check.positive_integer("max_iter", max_iter)
     callback = check.callback("callback", callback)
@@ -783,7 +781,7 @@ def best_response(
             warm_start=warm_start,
             tol=tol,
             max_iter=max_iter,
-            step=step,
+            step_rule=step_rule,
             callback=observe,
         )
     except NotStabilizingError as exc:

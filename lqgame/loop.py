@@ -34,7 +34,7 @@ import numpy as np
 
 from . import validation
 from .errors import InvalidOptionError, NotStabilizingError
-from .followers import FOLLOWERS, GRADIENT_STEPS
+from .followers import FOLLOWERS, GRADIENT_STEP_RULES
 from .leaders import DISTANCE_WORDS, LEADER_UPDATES, LEADERS, UPDATES
 from .progress import FloorDetector
 from .results import Iterate, Result
@@ -77,7 +77,7 @@ class Mode:
         Why ``update`` or ``follower`` offers fewer choices than the model-based loop (the message of a
         refused choice).
     model_options : bool
-        Whether the model-only options (``zeta``, ``follower_step``, ``follower_tol="adaptive"``) apply.
+        Whether the model-only options (``zeta``, ``follower_step_rule``, ``follower_tol="adaptive"``) apply.
     """
 
     name: str
@@ -131,7 +131,7 @@ class LoopOptions:
     zeta: float | None = None
     follower_tol: float | str | None = None
     follower_max_iter: int = 10_000
-    follower_step: str = "backtracking"
+    follower_step_rule: str = "backtracking"
 
     @property
     def adaptive(self) -> bool:
@@ -178,9 +178,12 @@ def _follower_tol(follower_tol, update: str, mode: Mode):
     return value
 
 
-def _model_only(mode: Mode, zeta, follower_step) -> None:
+def _model_only(mode: Mode, zeta, follower_step_rule) -> None:
     """Refuse, by name, an option of the model-based loop given to another mode."""
-    for name, value, default in (("zeta", zeta, None), ("follower_step", follower_step, "backtracking")):
+    for name, value, default in (
+        ("zeta", zeta, None),
+        ("follower_step_rule", follower_step_rule, "backtracking"),
+    ):
         if value != default and not mode.model_options:
             raise InvalidOptionError(f"{name}: the {mode.name} loop takes no {name}; found {name}={value!r}")
 
@@ -197,7 +200,7 @@ def loop_options(
     zeta=None,
     follower_tol=None,
     follower_max_iter=None,
-    follower_step="backtracking",
+    follower_step_rule="backtracking",
 ) -> LoopOptions:
     """Validated :class:`LoopOptions` for a run of ``mode`` (an option not given takes the mode's default).
 
@@ -211,7 +214,7 @@ def loop_options(
     leader = validation.choice("leader", leader, LEADERS)
     update = _choice(mode, "update", d["update"] if update is None else update, mode.updates)
     follower = _choice(mode, "follower", d["follower"] if follower is None else follower, mode.followers)
-    _model_only(mode, zeta, follower_step)
+    _model_only(mode, zeta, follower_step_rule)
     rule = LEADER_UPDATES[update]
     if leader == "K" and rule.k_leader:
         raise InvalidOptionError(rule.k_leader)
@@ -230,7 +233,7 @@ def loop_options(
         zeta=None if zeta is None else validation.nonnegative_number("zeta", zeta),
         follower_tol=_follower_tol(follower_tol, update, mode),
         follower_max_iter=validation.positive_integer("follower_max_iter", follower_max_iter),
-        follower_step=validation.choice("follower_step", follower_step, GRADIENT_STEPS),
+        follower_step_rule=validation.choice("follower_step_rule", follower_step_rule, GRADIENT_STEP_RULES),
     )
 
 

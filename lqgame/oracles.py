@@ -84,7 +84,7 @@ class ExactOracle:
             warm_start=warm,
             tol=follower_tol,
             max_iter=opts.follower_max_iter,
-            step=opts.follower_step,
+            step_rule=opts.follower_step_rule,
             fallback_start=fallback,
             spectrum=False,
         )
@@ -102,7 +102,7 @@ class ExactOracle:
             warm_start=loose.gain,
             tol=to,
             max_iter=opts.follower_max_iter,
-            step=opts.follower_step,
+            step_rule=opts.follower_step_rule,
             warm_X=loose.X,
             spectrum=False,
         )

@@ -160,7 +160,7 @@ def natural_gradients(game: LQGame, K: np.ndarray, L: np.ndarray) -> tuple[np.nd
     return 2 * U_matrix(game, K, L, X), 2 * V_matrix(game, K, L, X)
 
 
-def O_matrix(game: LQGame, X: np.ndarray, leader: str = "L") -> np.ndarray:
+def O_matrix(game: LQGame, X: np.ndarray, *, leader: str = "L") -> np.ndarray:
     """The leader's curvature matrix ``O`` evaluated at a value matrix ``X``.
 
     For ``leader="L"`` (ERRATA 7, 5):
@@ -177,9 +177,9 @@ def O_matrix(game: LQGame, X: np.ndarray, leader: str = "L") -> np.ndarray:
     """
     game = game.folded()
     if leader == "K":
-        return O_matrix(game.mirrored(), -X, "L")
+        return O_matrix(game.mirrored(), -X, leader="L")
     if leader != "L":
-        raise ValueError(f"leader: expected 'L' or 'K'; found {leader!r}")
+        raise InvalidOptionError(f"leader: expected 'L' or 'K'; found {leader!r}")
     return curvature(game, X, game.B2.T @ X)
 
 
@@ -203,7 +203,7 @@ def curvature(game: LQGame, X: np.ndarray, B2X: np.ndarray) -> np.ndarray:
 HESSIAN_MAX_ENTRIES = 2**24
 
 
-def hessian_value_function(game: LQGame, X: np.ndarray, Y: np.ndarray, leader: str = "L") -> np.ndarray:
+def hessian_value_function(game: LQGame, X: np.ndarray, Y: np.ndarray, *, leader: str = "L") -> np.ndarray:
     """Hessian of the leader's value function at the equilibrium (ERRATA 16).
 
     For the L-leader, ``g(L) = min_K f(K, L)`` has at ``L*``
@@ -238,9 +238,9 @@ def hessian_value_function(game: LQGame, X: np.ndarray, Y: np.ndarray, leader: s
         raise InvalidOptionError(
             f"hessian_value_function: the dense Hessian would be {size}x{size} ((m n)^2 = {size * size:.3g} "
             f"entries, {8 * size * size / 2**30:.3g} GiB); the limit is {HESSIAN_MAX_ENTRIES:.3g} entries "
-            "(m n <= 4096): use the map E -> -/+ 2 O E Y with O = O_matrix(game, X, leader)"
+            "(m n <= 4096): use the map E -> -/+ 2 O E Y with O = O_matrix(game, X, leader=leader)"
         )
-    O = O_matrix(game, X, leader)
+    O = O_matrix(game, X, leader=leader)
     sign = -2.0 if leader == "L" else 2.0
     # kron of two exactly symmetric matrices is exactly symmetric: no symmetrized copy of the big matrix
     return np.kron(sign * O, symmetrize(Y))

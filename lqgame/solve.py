@@ -54,7 +54,7 @@ def solve(
     progress: ProgressCallback | None = None,
     follower_tol: float | str | None = None,
     follower_max_iter: int = 10_000,
-    follower_step: str = "backtracking",
+    follower_step_rule: str = "backtracking",
 ) -> Result:
     """Run a leader-follower policy iteration to the game's saddle point.
 
@@ -132,7 +132,7 @@ def solve(
         The performance page of the documentation says what it saves.
     follower_max_iter : int
         Iteration cap of an iterative follower.
-    follower_step : {"backtracking", "theory"}
+    follower_step_rule : {"backtracking", "theory"}
         Step rule of the gradient follower.
 
     Returns
@@ -179,7 +179,7 @@ def solve(
         zeta=zeta,
         follower_tol=follower_tol,
         follower_max_iter=follower_max_iter,
-        follower_step=follower_step,
+        follower_step_rule=follower_step_rule,
     )
     callback = validation.callback("callback", callback)
     progress = validation.callback("progress", progress)

@@ -203,7 +203,7 @@ def _admissibility(game, leader, P, report, follower_start, direct: bool = True)
     X0 = -sol.X if mirror else sol.X
     X0.setflags(write=False)
     try:
-        O_min, O_max = symmetric_eig_extremes(O_matrix(work, sol.X, "L"))
+        O_min, O_max = symmetric_eig_extremes(O_matrix(work, sol.X, leader="L"))
     except NotStabilizingError:  # pragma: no cover - E_min > 0 was checked by the follower solve
         O_min = O_max = float("nan")
     gap = tol = None

@@ -73,7 +73,7 @@ def equilibrium(name: str):
     """
     game = examples.load(name)
     gare = solve_gare(game)
-    return game, gare, O_matrix(game, gare.X, "L")
+    return game, gare, O_matrix(game, gare.X, leader="L")
 
 
 def relative_errors(mats: Sequence[np.ndarray], target: np.ndarray) -> list[float]:

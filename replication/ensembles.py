@@ -71,7 +71,7 @@ def hessian_check(game, gare, rng, count: int = 3) -> list[dict]:
     ``h/2`` combined by Richardson extrapolation (error ``O(h^4)``), ``h = 1e-3 max(1, ||L*||)``,
     along ``count`` random unit directions ``E``.
     """
-    O = O_matrix(game, gare.X, "L")
+    O = O_matrix(game, gare.X, leader="L")
     g0 = gare.value
     h = 1e-3 * max(1.0, float(np.linalg.norm(gare.L)))
     out = []
@@ -95,7 +95,7 @@ def linearization_check(game, gare, rng, count: int = 3) -> list[float]:
 
     ``dV[E]`` is the central difference of ``V`` with step ``h = 1e-5 max(1, ||L*||)``.
     """
-    O = O_matrix(game, gare.X, "L")
+    O = O_matrix(game, gare.X, leader="L")
     h = 1e-5 * max(1.0, float(np.linalg.norm(gare.L)))
     out = []
     for E in _directions(rng, gare.L.shape, count):
@@ -136,7 +136,7 @@ def leader_runs(item: tuple) -> dict:
         game = rescale_player2(game, scale)
     report = assumption_report(game)
     gare = report.gare
-    O = O_matrix(game, gare.X, "L")
+    O = O_matrix(game, gare.X, leader="L")
     lam = np.linalg.eigvalsh(O)
     out = {
         "seed": seed,

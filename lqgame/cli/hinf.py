@@ -76,7 +76,7 @@ def _bracket_json(opt) -> dict:
         "gamma_hi": opt.gamma_hi,
         "lo_failed": None if opt.lo_test is None else opt.lo_test.failed,
         "lo_reason": opt.lo_reason,
-        "bracket_tests": opt.tests,
+        "bracket_tests": opt.bracket_tests,
         "rtol": opt.rtol,
     }
 
@@ -133,7 +133,8 @@ def _design_json(design, opt) -> dict:
 def _summary_output(design, opt) -> str:
     worst = max((v for k, v in design.conditioning.items() if k != "filter"), default=1.0)
     lines = [
-        f"output feedback: gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.tests} level tests, "
+        f"output feedback: gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.bracket_tests} level "
+        "tests, "
         f"rtol {opt.rtol:g})",
         f"  at gamma_lo: {opt.lo_reason}",
         f"design at gamma = {design.gamma:.10g} (central controller): {design.reason}",
@@ -152,7 +153,8 @@ def _summary_hinf(design, opt) -> str:
     if opt.information == "output":
         return _summary_output(design, opt)
     lines = [
-        f"gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.tests} level tests, rtol {opt.rtol:g})",
+        f"gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.bracket_tests} level tests, "
+        f"rtol {opt.rtol:g})",
         f"  at gamma_lo: {opt.lo_reason}",
         f"design at gamma = {design.gamma:.10g} ({design.method}): {design.reason}",
         f"  ||T_zw||_inf = {design.hinf_norm:.10g} at theta = {design.norm.peak_frequency:.6g} rad/sample, "

@@ -90,9 +90,9 @@ class OptimalLevel:
     reason : str
     rtol, atol : float
         The tolerances used (``atol`` resolved from its default).
-    tests : int
+    bracket_tests : int
         Number of level tests (one GARE solve each; two for output feedback).
-    levels : tuple of (float, bool, str or None)
+    levels_tested : tuple of (float, bool, str or None)
         Every level tested, whether the test passed, and the failed condition.
     lqr_norm : float
         The certified upper bound of the norm the LQR controller achieves (the starting scale; for
@@ -111,8 +111,8 @@ class OptimalLevel:
     reason: str
     rtol: float
     atol: float
-    tests: int
-    levels: tuple[tuple[float, bool, str | None], ...]
+    bracket_tests: int
+    levels_tested: tuple[tuple[float, bool, str | None], ...]
     lqr_norm: float
     lower_bound: float
     information: str = "state"
@@ -361,6 +361,7 @@ def _result(s: _Search, rtol, atol, converged, reason, start: tuple[float, float
     return OptimalLevel(
         gamma_lo=0.0 if s.lo is None else s.lo.gamma, gamma_hi=s.hi.gamma, hi_test=s.hi, lo_test=s.lo,
         lo_reason=lo_reason, converged=converged, reason=reason, rtol=rtol,
-        atol=float("nan") if atol is None else atol, tests=len(s.levels), levels=tuple(s.levels),
+        atol=float("nan") if atol is None else atol,
+        bracket_tests=len(s.levels), levels_tested=tuple(s.levels),
         lqr_norm=n0, lower_bound=bound, information=information,
     )  # fmt: skip

@@ -23,8 +23,8 @@ Games, both at ``L = L*`` (their GARE gain), where the follower's problem is sol
 Every follower starts from the same stabilizing gain (:func:`lqgame.best_response`'s
 default: zero if ``A - B2L`` is Schur, else an LQR gain on its unstable modes) and runs to
 the relative residual ``1e-12``. The gradient follower runs with both step rules: the
-library's default backtracking line search (``step="backtracking"``) and Appendix B's
-rule as corrected in ERRATA 12 (``step="theory"``). Predicted local factors of
+library's default backtracking line search (``step_rule="backtracking"``) and Appendix B's
+rule as corrected in ERRATA 12 (``step_rule="theory"``). Predicted local factors of
 ``||M_i - K+||``, from linearizing ``U = (R1 + B1'XB1)(M - K+) + O(||M - K+||^2)``:
 natural gradient ``1 - lambda_min(E+)/lambda_max(E+)`` (``E+ = R1 + B1'X+B1``), gradient
 ``max |1 - 2 eta lambda_i(E+) lambda_k(Y+)|`` over the eigenvalues of ``E+`` and of the
@@ -215,7 +215,7 @@ def _follow(ctx, name, game, L, method, step, key, exact, X_plus, X_scipy, E_eig
             L,
             player="K",
             method=method,
-            step=step,
+            step_rule=step,
             tol=ctx.size(TOL, TOL_QUICK),
             max_iter=MAX_ITER,
             callback=callback,

@@ -161,7 +161,7 @@ def run_rounding(game, gare, K, L, estimator: str, horizon: int) -> float:
     up to at most ``||dN|| / (2 lambda_min(O*))``; likewise the follower's with ``E* = R1 + B1'X*B1``.
     Both estimates' bounds (:func:`natural_gradient_rounding`) at ``(K, L)`` and ``horizon``.
     """
-    O = np.linalg.eigvalsh(O_matrix(game, gare.X, "L"))
+    O = np.linalg.eigvalsh(O_matrix(game, gare.X, leader="L"))
     E = np.linalg.eigvalsh(game.R1 + game.B1.T @ gare.X @ game.B1)
     dL = natural_gradient_rounding(game, K, L, "L", estimator, horizon) / (2 * O[0])
     dK = natural_gradient_rounding(game, K, L, "K", estimator, horizon) / (2 * E[0])

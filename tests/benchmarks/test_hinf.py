@@ -71,7 +71,7 @@ def _run(benchmark, kind: str, name: str, solver: str, fn):
 def test_hinf_optimal_level(benchmark, name, solver):
     ref = _reference(name)
     opt = _run(benchmark, "search", name, solver, lambda: optimal_level(systems.load(name)))
-    benchmark.extra_info.update(gamma_lo=opt.gamma_lo, gamma_hi=opt.gamma_hi, tests=opt.tests)
+    benchmark.extra_info.update(gamma_lo=opt.gamma_lo, gamma_hi=opt.gamma_hi, tests=opt.bracket_tests)
     assert opt.converged, opt.reason
     assert opt.gamma_lo <= ref.gamma_hi and ref.gamma_lo <= opt.gamma_hi  # the brackets overlap
 

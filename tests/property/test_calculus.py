@@ -148,7 +148,7 @@ def check_hessian(game, leader: str, rng, discard=_assume) -> None:
     """:func:`test_hessian_of_the_leader_value_function` on one game (the regression tests call it too, with
     their own ``discard(ok, why)``, since hypothesis' ``assume`` and ``event`` belong inside a property)."""
     star = assumption_report(game).gare
-    H = hessian_value_function(game, star.X, star.Y, leader)
+    H = hessian_value_function(game, star.X, star.Y, leader=leader)
     w = np.linalg.eigvalsh(H)
     if leader == "L":
         assert w[-1] < 0  # negative definite under (a1)

@@ -73,7 +73,7 @@ def _converged_or_slow(game, leader, result, tol=1e-10):
         return True
     assert result.update == "natural-gradient" and result.reason.startswith("max_iter"), result.reason
     star = result.report.gare
-    O = np.linalg.eigvalsh(O_matrix(game, star.X, leader))
+    O = np.linalg.eigvalsh(O_matrix(game, star.X, leader=leader))
     predicted = O[-1] / O[0] * np.log(result.history[0].residual / tol)
     assert predicted > 0.5 * result.iterations, (predicted, result.reason)
     _event("natural-gradient leader: cond(O*) predicts more iterations than max_iter")
@@ -110,7 +110,7 @@ def _check_run(game, leader, result):
     # first order (ERRATA 16), so ||P - P*|| <~ ||N|| / lambda_min(O*); a factor of 5 for the first order
     last = result.history[-1]
     P, P_star = (result.L, star.L) if leader == "L" else (result.K, star.K)
-    O = np.linalg.eigvalsh(O_matrix(game, star.X, leader))
+    O = np.linalg.eigvalsh(O_matrix(game, star.X, leader=leader))
     allowed = 5.0 * last.natural_gradient_norm / O[0] + gain_star
     assert np.linalg.norm(P - P_star, 2) <= allowed, (np.linalg.norm(P - P_star, 2), allowed)
     # X is stationary at P*: X - X* = -sum_k A'^k dP'O* dP A^k to second order (ERRATA 16), at most

@@ -189,7 +189,7 @@ def test_estimates_agree_with_the_model(game, estimator, data):
     models = {"K": 2 * U_matrix(game, K, L, X), "L": 2 * V_matrix(game, K, L, X)}
     _assert_natural_gradients(make, K, L, eK, eL, models, {"K": 2e-4 * scale_U, "L": 2e-4 * scale_V})
     assert _rel(eK.E, game.R1 + game.B1.T @ X @ game.B1) <= 1e-6
-    assert _rel(eL.O, O_matrix(game, X, "L")) <= 1e-6
+    assert _rel(eL.O, O_matrix(game, X, leader="L")) <= 1e-6
     # the gradient is the natural gradient in the metric Y_hat of the same rollouts
     assert np.linalg.eigvalsh(eK.Y)[0] > 0
     assert np.allclose(
@@ -249,7 +249,7 @@ def test_model_free_loop_reaches_the_gare_solution(game, update, estimator, data
     # (a thorough draw with cond(O*) = 9.6 stopped at a distance of 1.45e-2, and this first-order estimate
     # gave 0.04643 for the observed 0.04638); this bound is kept, and the one below, on the distance itself,
     # now holds too
-    O_min = np.linalg.eigvalsh(lqgame.O_matrix(game, star.X, "L"))[0]
+    O_min = np.linalg.eigvalsh(lqgame.O_matrix(game, star.X, leader="L"))[0]
     predicted = res.history[-1].natural_gradient_norm / (2.0 * O_min) / max(np.linalg.norm(star.L), 1e-300)
     allowed = max(1e-2, 2.0 * predicted)
     distance = _pair_distance(res, star)
@@ -279,7 +279,7 @@ def test_a_converged_run_is_within_tol_of_the_equilibrium_whatever_cond_O(
     D[0, 0] = units
     g = lqgame.LQGame(game.A, game.B1, game.B2 @ D, game.Q, game.R1, D @ game.R2 @ D, game.Sigma)
     star = lqgame.solve_gare(g)
-    cond = float(np.linalg.cond(lqgame.O_matrix(g, star.X, "L")))
+    cond = float(np.linalg.cond(lqgame.O_matrix(g, star.X, leader="L")))
     event(f"cond(O*) {'< 10' if cond < 10 else '10 to 100' if cond < 100 else '>= 100'}")
     L0 = data.draw(admissible_starts(g, "L", far=False), label="L0")
     seed = data.draw(st.integers(0, 2**31), label="seed")
@@ -327,7 +327,7 @@ def test_estimates_on_discounted_games_with_cross_terms_are_the_users_gradients(
         make, K, L, eK, eL, {"K": NK, "L": NL}, {"K": 2e-4 * scale_U, "L": 2e-4 * scale_V}
     )
     assert _rel(eK.E, f.R1 + f.B1.T @ X @ f.B1) <= 1e-6
-    assert _rel(eL.O, O_matrix(game, X, "L")) <= 1e-6
+    assert _rel(eL.O, O_matrix(game, X, leader="L")) <= 1e-6
     assert eK.tail <= oracle.tail_tol and eK.discount == game.discount
 
 

@@ -85,7 +85,7 @@ def test_hessian_where_two_difference_quotients_agree_by_chance():
     game = lqgame.load_game(DATA / "hessian_fd_game.json")
     check_hessian(game, "K", np.random.default_rng(28651), discard=lambda ok, why: ok)
     star = lqgame.assumption_report(game).gare
-    H = lqgame.hessian_value_function(game, star.X, star.Y, "K")
+    H = lqgame.hessian_value_function(game, star.X, star.Y, leader="K")
     mirrored = game.mirrored()
 
     def h(K):  # the K-leader's value, as check_hessian evaluates it

@@ -70,17 +70,17 @@ def test_ill_conditioned_game_is_what_its_row_says(ill):
     assert rep.point == "nash" and rep.a1 and rep.a2
     assert np.linalg.eigvalsh(ill.Q)[0] < -0.5  # indefinite Q
     assert admissibility(ill, "L", np.zeros((2, 3)), rep).admissible
-    w = np.linalg.eigvalsh(O_matrix(ill, rep.gare.X, "L"))
+    w = np.linalg.eigvalsh(O_matrix(ill, rep.gare.X, leader="L"))
     assert 50 < w[-1] / w[0] < 200
     # undoing the change of units of player 2's second input gives a well-conditioned O*
     S_inv = np.diag([1.0, 10.0])
-    w0 = np.linalg.eigvalsh(S_inv @ O_matrix(ill, rep.gare.X, "L") @ S_inv)
+    w0 = np.linalg.eigvalsh(S_inv @ O_matrix(ill, rep.gare.X, leader="L") @ S_inv)
     assert w0[-1] / w0[0] < 3
 
 
 def test_ill_conditioned_separates_natural_gradient_from_quasi_newton(ill):
     rep = assumption_report(ill)
-    w = np.linalg.eigvalsh(O_matrix(ill, rep.gare.X, "L"))
+    w = np.linalg.eigvalsh(O_matrix(ill, rep.gare.X, leader="L"))
     predicted = 1 - w[0] / w[-1]
     qn = solve(ill, update="quasi-newton")
     assert qn.converged and qn.iterations <= 6 and rel(qn.X, rep.gare.X) < 1e-10

@@ -50,7 +50,7 @@ def test_gradient_follower_small_game(scalar, step):
     exact = solve_follower_riccati(scalar, L)
     seen = []
     br = best_response(
-        scalar, L, method="gradient", step=step, tol=1e-9, max_iter=200_000, callback=seen.append
+        scalar, L, method="gradient", step_rule=step, tol=1e-9, max_iter=200_000, callback=seen.append
     )
     assert br.converged, br.reason
     assert br.step_rule == step
@@ -108,7 +108,7 @@ def test_not_stabilizable_follower_raises():
     [
         (dict(player="X"), "player"),
         (dict(method="newton"), "method"),
-        (dict(step="fast"), "step"),
+        (dict(step_rule="fast"), "step_rule"),
         (dict(tol=0.0), "tol"),
         (dict(max_iter=-1), "max_iter"),
     ],

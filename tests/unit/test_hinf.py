@@ -242,7 +242,7 @@ def test_a_system_outside_the_standing_assumptions_gets_its_assumption_error(nam
 
 def test_the_secant_steps_save_tests_where_E2_decides():
     """toy and cdp fail below gamma* by gamma^2 I - Bw'XBw: far fewer tests than the 20+ of bisection."""
-    assert optimal("toy").tests <= 15 and optimal("cdp").tests <= 5
+    assert optimal("toy").bracket_tests <= 15 and optimal("cdp").bracket_tests <= 5
     assert optimal("toy").lo_test.failed == "a2"
 
 
@@ -267,12 +267,12 @@ def test_the_markov_lower_bound_is_below_gamma_star():
 
 def test_optimal_level_repeats_bit_for_bit():
     a, b = optimal_level(systems.load("he2")), optimal_level(systems.load("he2"))
-    assert a.bracket == b.bracket and a.levels == b.levels
+    assert a.bracket == b.bracket and a.levels_tested == b.levels_tested
 
 
 def test_the_budget_of_tests_is_reported():
     opt = optimal_level(systems.load("bdt1"), max_iter=4)
-    assert not opt.converged and "max_iter=4" in opt.reason and opt.tests == 4
+    assert not opt.converged and "max_iter=4" in opt.reason and opt.bracket_tests == 4
 
 
 # --------------------------------------------------------------------------------------- synthesis

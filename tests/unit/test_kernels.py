@@ -143,10 +143,10 @@ def test_O_matrices(nash2):
     g, X = nash2, s.X
     E1 = g.R1 + g.B1.T @ X @ g.B1
     O = g.R2 - g.B2.T @ X @ g.B2 + g.B2.T @ X @ g.B1 @ np.linalg.solve(E1, g.B1.T @ X @ g.B2)
-    assert rel(O_matrix(g, X, "L"), O) < 1e-13
+    assert rel(O_matrix(g, X, leader="L"), O) < 1e-13
     E2 = g.R2 - g.B2.T @ X @ g.B2
     OK = E1 + g.B1.T @ X @ g.B2 @ np.linalg.solve(E2, g.B2.T @ X @ g.B1)
-    assert rel(O_matrix(g, X, "K"), OK) < 1e-13
+    assert rel(O_matrix(g, X, leader="K"), OK) < 1e-13
 
 
 def test_key_identity_natural_gradient(nash2):
@@ -229,7 +229,7 @@ def test_hessian_of_g_matches_finite_differences(name, request):
     """ERRATA 16: d^2 g(L*)[E, E] = -2 <O* E, E Y*>."""
     g = request.getfixturevalue(name)
     s = solve_gare(g)
-    H = hessian_value_function(g, s.X, s.Y, "L")
+    H = hessian_value_function(g, s.X, s.Y, leader="L")
     rng = np.random.default_rng(7)
     for _ in range(3):
         E = rng.standard_normal(s.L.shape)
@@ -244,7 +244,7 @@ def test_hessian_of_g_matches_finite_differences(name, request):
 def test_hessian_of_h_for_the_K_leader(upper_value):
     g = upper_value
     s = solve_gare(g)
-    H = hessian_value_function(g, s.X, s.Y, "K")
+    H = hessian_value_function(g, s.X, s.Y, leader="K")
     m = g.mirrored()
 
     def h(K):
@@ -266,17 +266,17 @@ def test_hessian_size_limit_both_sides(nash2, monkeypatch, leader):
     m = nash2.m2 if leader == "L" else nash2.m1
     entries = (m * nash2.n) ** 2
     monkeypatch.setattr(policy, "HESSIAN_MAX_ENTRIES", entries)  # at the limit: built
-    H = hessian_value_function(nash2, s.X, s.Y, leader)
+    H = hessian_value_function(nash2, s.X, s.Y, leader=leader)
     assert H.shape == (m * nash2.n, m * nash2.n) and np.array_equal(H, H.T)
     # it is the map E -> -/+ 2 O E Y on E.ravel()
     E = np.random.default_rng(3).standard_normal((m, nash2.n))
     sign = -2.0 if leader == "L" else 2.0
-    assert rel(H @ E.ravel(), (sign * O_matrix(nash2, s.X, leader) @ E @ s.Y).ravel()) < 1e-12
+    assert rel(H @ E.ravel(), (sign * O_matrix(nash2, s.X, leader=leader) @ E @ s.Y).ravel()) < 1e-12
     monkeypatch.setattr(policy, "HESSIAN_MAX_ENTRIES", entries - 1)  # one entry beyond: refused
     with pytest.raises(
         lqgame.InvalidOptionError, match=r"hessian_value_function: the dense Hessian would be"
     ):
-        hessian_value_function(nash2, s.X, s.Y, leader)
+        hessian_value_function(nash2, s.X, s.Y, leader=leader)
 
 
 def test_hessian_beyond_the_real_limit_is_refused_before_anything_is_built():
@@ -286,7 +286,7 @@ def test_hessian_beyond_the_real_limit_is_refused_before_anything_is_built():
     with pytest.raises(
         lqgame.InvalidOptionError, match=r"4097x4097 .*the limit is 1.68e\+07 entries \(m n <= 4096\)"
     ):
-        hessian_value_function(g, np.zeros((n, n)), np.eye(n), "L")
+        hessian_value_function(g, np.zeros((n, n)), np.eye(n), leader="L")
     assert lqgame.policy.HESSIAN_MAX_ENTRIES == 4096**2
 
 

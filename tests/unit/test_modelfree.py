@@ -181,7 +181,7 @@ def test_estimates_on_a_discounted_game_with_cross_terms_are_the_users_gradients
     GK, GL = lqgame.gradients(g, K, L)
     X, f = value_matrix(g, K, L), g.folded()
     assert rel(eK.natural_gradient, NK) < 1e-6 and rel(eL.natural_gradient, NL) < 1e-6
-    assert rel(eK.E, f.R1 + f.B1.T @ X @ f.B1) < 1e-10 and rel(eL.O, O_matrix(g, X, "L")) < 1e-10
+    assert rel(eK.E, f.R1 + f.B1.T @ X @ f.B1) < 1e-10 and rel(eL.O, O_matrix(g, X, leader="L")) < 1e-10
     assert rel(eK.gradient, GK) < 10 * np.sqrt(2 / N) and rel(eL.gradient, GL) < 10 * np.sqrt(2 / N)
     assert abs(eK.cost / lqgame.cost(g, K, L) - 1) < 5 * np.sqrt(2 / N)
     # the certificate is on the discounted energy: (b rho^2)^T with rho that of A - B1 K - B2 L
@@ -276,7 +276,7 @@ def test_natural_gradients_and_curvatures_match_the_model(case1, estimator):
     assert rel(eK.natural_gradient, 2 * U_matrix(case1, Kp, L, X)) < 1e-4
     assert rel(eL.natural_gradient, 2 * V_matrix(case1, Kp, L, X)) < 1e-4
     assert rel(eK.E, case1.R1 + case1.B1.T @ X @ case1.B1) < 1e-8
-    assert rel(eL.O, O_matrix(case1, X, "L")) < 1e-8
+    assert rel(eL.O, O_matrix(case1, X, leader="L")) < 1e-8
     assert eK.tail <= oracle.tail_tol and eK.discarded == 0
 
 
@@ -396,7 +396,7 @@ def test_tol_bounds_the_distance_to_the_equilibrium_whatever_cond_O():
     runs = {}
     for name, g in (("ill", ill), ("well", well)):
         star = lqgame.solve_gare(g)
-        cond = np.linalg.cond(O_matrix(g, star.X, "L"))
+        cond = np.linalg.cond(O_matrix(g, star.X, leader="L"))
         res = modelfree.solve(
             g, seed=0, max_iter=1000, estimation=modelfree.EstimationConfig(estimator="q-function")
         )

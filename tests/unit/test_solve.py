@@ -176,7 +176,7 @@ def test_history_is_immutable(case1):
         (dict(init="random"), "init"),
         (dict(init=np.zeros((2, 3))), "init"),
         (dict(zeta=0.1), "zeta"),
-        (dict(follower_step="x"), "follower_step"),
+        (dict(follower_step_rule="x"), "follower_step_rule"),
     ],
 )
 def test_bad_options(case1, kwargs, needle):

@@ -104,8 +104,8 @@ class BreakdownTheta:
         ``theta_hi - theta_lo <= rtol theta_hi + atol`` within ``max_iter`` tests.
     reason : str
     rtol, atol : float
-    tests : int
-    thetas : tuple of (float, bool, str or None)
+    bracket_tests : int
+    thetas_tested : tuple of (float, bool, str or None)
         Every ``theta`` tested, whether it passed, and the failed condition.
     lower_bound : float
         ``lambda_max(C'P_0 C)`` (module notes): ``theta*`` (``theta_F``) is above it.
@@ -121,8 +121,8 @@ class BreakdownTheta:
     reason: str
     rtol: float
     atol: float
-    tests: int
-    thetas: tuple[tuple[float, bool, str | None], ...]
+    bracket_tests: int
+    thetas_tested: tuple[tuple[float, bool, str | None], ...]
     lower_bound: float
 
     @property
@@ -300,7 +300,7 @@ def _result(s: _Search, fixed: bool, rtol, atol, converged, reason, bound) -> Br
         reason=reason,
         rtol=rtol,
         atol=float("nan") if atol is None else atol,
-        tests=len(s.thetas),
-        thetas=tuple(s.thetas),
+        bracket_tests=len(s.thetas),
+        thetas_tested=tuple(s.thetas),
         lower_bound=bound,
     )
