@@ -39,7 +39,7 @@ import scipy.linalg as sla
 from . import validation as check
 from .errors import InvalidOptionError, NotStabilizingError
 from .frame import OTHER, Frame
-from .game import LQGame
+from .game import GAME_CONVENTION, LQGame
 from .linalg import (
     eigenvalues,
     max_eig,
@@ -149,10 +149,20 @@ class BestResponse:
     step_rule: str | None = None
     floor: float | None = None
 
+    #: the sign convention of ``gain`` (the conventions page)
+    convention = GAME_CONVENTION
+
     @property
     def spectral_radius(self) -> float:
         """Spectral radius of the closed loop."""
         return float(np.max(np.abs(self.closed_loop_eigenvalues)))
+
+    def __repr__(self) -> str:
+        state = "converged" if self.converged else "NOT converged"
+        return (
+            f"BestResponse({self.method}, {state} after {self.iterations} iterations, "
+            f"value={self.value:.10g}; {self.convention})"
+        )
 
 
 class Evaluation(NamedTuple):

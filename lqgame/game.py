@@ -35,7 +35,20 @@ import numpy as np
 from .errors import InvalidGameError, InvalidOptionError, count_of
 from .linalg import EPS, readonly
 
-__all__ = ["LQGame", "as_matrix", "load_game", "parse_game", "save_game", "unfolded", "MAX_GAME_FILE_BYTES"]
+__all__ = [
+    "LQGame",
+    "as_matrix",
+    "load_game",
+    "parse_game",
+    "save_game",
+    "unfolded",
+    "MAX_GAME_FILE_BYTES",
+    "GAME_CONVENTION",
+]
+
+#: the sign convention of every gain of a game: the paper's, a minus in front of each player's input
+#: (the documentation's conventions page has the table of lqgame's, python-control's and QuantEcon's)
+GAME_CONVENTION = "u1 = K x, u2 = L x, x+ = A x - B1 u1 - B2 u2"
 
 #: relative tolerance for the symmetry test: ``||M - M'||_F <= SYMMETRY_RTOL ||M||_F``
 SYMMETRY_RTOL = 1e-10

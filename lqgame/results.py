@@ -14,9 +14,15 @@ from functools import cached_property
 import numpy as np
 
 from .assumption import AssumptionReport
-from .linalg import eigenvalues, readonly
+from .game import GAME_CONVENTION
+from .linalg import eigenvalues, readonly, relative_error
 
-__all__ = ["Iterate", "Result"]
+__all__ = ["Iterate", "Result", "start_kind"]
+
+
+def start_kind(init) -> str:
+    """How a run's leader start was given: ``"zero"``, ``"auto"`` or ``"array"`` (``init`` as given)."""
+    return init if isinstance(init, str) else "array"
 
 
 @dataclass(frozen=True)
@@ -115,6 +121,22 @@ class Result:
         Which step rule was used (the paper's default, a fixed step, or backtracking).
     report : AssumptionReport or None
         Assumption 1 report (``None`` when run with ``check=False``).
+    init : {"zero", "auto", "array"}
+        How the leader's start was given: zero, found by ``init="auto"``, or an array
+        (``history[0]`` holds the start itself).
+    spectral_radius : float
+        ``rho`` of the last iterate's closed loop (``history[-1].spectral_radius``).
+    closed_loop_eigenvalues : (n,) complex ndarray
+        Its eigenvalues.
+    distance_to_gare : dict or None
+        ``{"X", "K", "L"}``: the relative distances ``||X - X*||_F / ||X*||_F`` (and of ``K``, ``L``)
+        to the GARE's solution of ``report``; ``None`` when the run had no report or the GARE no
+        stabilizing solution.
+    convention : str
+        The sign convention of ``K`` and ``L`` (:data:`lqgame.game.GAME_CONVENTION`).
+    K_hinf : ndarray
+        ``K`` in the H-infinity convention ``u = -K_hinf x`` of :mod:`lqgame.hinf` (``Bu = -B1``,
+        ``Bw = -B2``): ``-K``. ``L`` is the same in both (``w = u2 = L x``).
     """
 
     K: np.ndarray
@@ -130,3 +152,32 @@ class Result:
     follower: str
     step_rule: str
     report: AssumptionReport | None = None
+    init: str = "zero"
+
+    convention = GAME_CONVENTION
+
+    @property
+    def spectral_radius(self) -> float:
+        return self.history[-1].spectral_radius
+
+    @property
+    def closed_loop_eigenvalues(self) -> np.ndarray:
+        return self.history[-1].closed_loop_eigenvalues
+
+    @property
+    def distance_to_gare(self) -> dict[str, float] | None:
+        if self.report is None or self.report.gare is None:
+            return None
+        star = self.report.gare
+        return {name: relative_error(getattr(self, name), getattr(star, name)) for name in ("X", "K", "L")}
+
+    @property
+    def K_hinf(self) -> np.ndarray:
+        return readonly(-self.K)
+
+    def __repr__(self) -> str:
+        state = "converged" if self.converged else "NOT converged"
+        return (
+            f"{type(self).__name__}({state} after {self.iterations} iterations, {self.leader}-leader "
+            f"{self.update}, value={self.value:.10g}, rho={self.spectral_radius:.6g}; {self.convention})"
+        )

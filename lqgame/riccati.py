@@ -25,7 +25,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import AssumptionError, NotStabilizingError, UnresolvedError
-from .game import LQGame
+from .game import GAME_CONVENTION, LQGame
 from .linalg import (
     EPS,
     closed_loop_certificate,
@@ -120,6 +120,9 @@ class FollowerRiccatiSolution:
     closed_loop: np.ndarray | None = None
     floor: float | None = None
 
+    #: the sign convention of ``K`` (the conventions page)
+    convention = GAME_CONVENTION
+
     @property
     def spectral_radius(self) -> float:
         """Spectral radius of the closed loop."""
@@ -127,6 +130,10 @@ class FollowerRiccatiSolution:
         if eig is None:
             eig = eigenvalues(self.closed_loop)
         return float(np.max(np.abs(eig)))
+
+    def __repr__(self) -> str:
+        rho = self.spectral_radius
+        return f"FollowerRiccatiSolution(E_min={self.E_min:.6g}, rho={rho:.6g}; {self.convention})"
 
 
 #: Newton (Hewer) refinement steps after a direct solve, and their stopping rule: from an accurate
@@ -541,6 +548,10 @@ class GARESolution:
         Where Newton's refinement ended at its rounding floor, the estimate of ``X*``'s relative error
         that its last step gives (as :attr:`FollowerRiccatiSolution.floor`); None where it settled
         quadratically.
+    convention : str
+        The sign convention of ``K`` and ``L``, ``u1 = K x``, ``u2 = L x``, ``x+ = A x - B1 u1 - B2 u2``.
+    K_hinf : (m1, n) ndarray
+        ``K*`` in the H-infinity convention ``u = -K_hinf x``.
     """
 
     X: np.ndarray
@@ -552,6 +563,20 @@ class GARESolution:
     spectral_radius: float
     residual: float
     floor: float | None = None
+
+    #: the sign convention of ``K`` and ``L`` (the conventions page)
+    convention = GAME_CONVENTION
+
+    @property
+    def K_hinf(self) -> np.ndarray:
+        """``K*`` in the H-infinity convention ``u = -K_hinf x`` (``Bu = -B1``): ``-K``; ``L`` is the same."""
+        return -self.K
+
+    def __repr__(self) -> str:
+        return (
+            f"GARESolution(value={self.value:.10g}, rho={self.spectral_radius:.6g}, "
+            f"residual={self.residual:.3g}; {self.convention})"
+        )
 
 
 def _stacked(game: LQGame) -> tuple[np.ndarray, np.ndarray]:

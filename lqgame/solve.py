@@ -8,6 +8,7 @@ leader-follower loop (:class:`lqgame.loop.LeaderLoop`).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -21,7 +22,7 @@ from .loop import DEFAULT_MAX_ITER, MODEL_BASED, LoopOptions, loop_options
 from .monitor import ProgressCallback, counting, notify
 from .oracles import run
 from .policy import as_policy
-from .results import Iterate, Result
+from .results import Iterate, Result, start_kind
 from .starts import auto_start
 from .threads import blas_threads
 
@@ -194,12 +195,13 @@ def _solve(game: LQGame, options: LoopOptions, init, check: bool, callback, prog
         notify(progress, "Assumption 1 report")
         report = assumption_report(game)
         report.require(options.leader)
-    if isinstance(init, str) and init == "auto":
+    kind = start_kind(init)
+    if kind == "auto":
         notify(progress, "init auto: an admissible start")
         init = auto_start(game, options.leader, report=report)
     L0 = _initial_policy(game, init, options.leader)
     observe = counting(progress, f"{options.leader}-leader iterations", options.max_iter, callback, _status)
-    return run(game, L0, options, report=report, callback=observe)
+    return dataclasses.replace(run(game, L0, options, report=report, callback=observe), init=kind)
 
 
 def _status(it: Iterate) -> str:

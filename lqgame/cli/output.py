@@ -9,8 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..assumption import AssumptionReport
-from ..game import LQGame
-from ..linalg import relative_error
+from ..game import GAME_CONVENTION, LQGame
 from ..results import Iterate, Result
 
 __all__ = [
@@ -101,6 +100,7 @@ def report_json(rep: AssumptionReport) -> dict:
         "point": rep.point,
         "leaders": list(rep.leaders),
         "reason": rep.reason,
+        "convention": GAME_CONVENTION,
         "gare": None,
     }
     if rep.gare is not None:
@@ -117,20 +117,7 @@ def report_json(rep: AssumptionReport) -> dict:
     return out
 
 
-def _distances(result: Result) -> dict | None:
-    rep = result.report
-    if rep is None or rep.gare is None:
-        return None
-    s = rep.gare
-    return {
-        "X": relative_error(result.X, s.X),
-        "K": relative_error(result.K, s.K),
-        "L": relative_error(result.L, s.L),
-    }
-
-
 def result_json(result: Result, args: argparse.Namespace) -> dict:
-    last = result.history[-1]
     out = {
         "K": matrix(result.K),
         "L": matrix(result.L),
@@ -143,10 +130,11 @@ def result_json(result: Result, args: argparse.Namespace) -> dict:
         "update": result.update,
         "follower": result.follower,
         "step_rule": result.step_rule,
-        "init": args.init,
-        "spectral_radius": last.spectral_radius,
-        "closed_loop_eigenvalues": eigenvalues(last.closed_loop_eigenvalues),
-        "distance_to_gare": _distances(result),
+        "init": result.init,
+        "convention": result.convention,
+        "spectral_radius": result.spectral_radius,
+        "closed_loop_eigenvalues": eigenvalues(result.closed_loop_eigenvalues),
+        "distance_to_gare": result.distance_to_gare,
         "report": None if result.report is None else report_json(result.report),
         "history": [iterate_json(it) for it in result.history],
     }
@@ -159,20 +147,20 @@ def format_matrix(M: np.ndarray, indent: str) -> str:
 
 
 def summary_solve(result: Result, args: argparse.Namespace, game: LQGame | None = None) -> str:
-    last = result.history[-1]
     lines = [
         f"{'converged' if result.converged else 'NOT converged'} after {result.iterations} iterations",
         f"  reason: {result.reason}",
         f"  run: {result.leader}-leader, {result.update} update ({result.step_rule}), {result.follower} "
-        f"follower, init {args.init}",
+        f"follower, init {result.init}",
+        f"  convention: {result.convention}",
         *(
             []
             if game is None or game.is_standard
             else [f"  game: {_game_terms(game)[2:]}; {_judged_on(game)}"]
         ),
-        f"  value f(K, L) = Tr(X Sigma) = {result.value:.10g}, spectral radius {last.spectral_radius:.6g}",
+        f"  value f(K, L) = Tr(X Sigma) = {result.value:.10g}, spectral radius {result.spectral_radius:.6g}",
     ]
-    dist = _distances(result)
+    dist = result.distance_to_gare
     if dist is not None:
         lines.append(
             f"  distance to the GARE solution: ||X - X*||/||X*|| = {dist['X']:.3g}, "
@@ -230,6 +218,7 @@ def summary_check(rep: AssumptionReport, game: LQGame) -> str:
             f"GARE solution: value Tr(X* Sigma) = {s.value:.10g}, spectral radius "
             f"{s.spectral_radius:.6g}, relative residual {s.residual:.3g}"
         )
+        lines.append(f"  convention: {s.convention}")
         for name, M in (("K*", s.K), ("L*", s.L), ("X*", s.X)):
             lines.append(f"  {name} = {format_matrix(M, ' ' * 7)}")
     return "\n".join(lines)

@@ -64,7 +64,7 @@ from ..errors import AssumptionError, InvalidOptionError
 from ..game import LQGame
 from ..linalg import EPS, min_eig, symmetrize
 from ..riccati import solve_gare
-from .plant import Plant, check_level
+from .plant import HINF_CONVENTION, Plant, check_level
 
 __all__ = ["LevelTest", "level_test", "hinf_gains", "PSD_RTOL", "CONDITIONS", "FULL_INFORMATION_CONDITIONS"]
 
@@ -139,10 +139,16 @@ class LevelTest:
     rho_closed_loop: float | None = None
     gare_residual: float | None = None
 
+    #: the sign convention of ``K`` and ``L`` (the conventions page)
+    convention = HINF_CONVENTION
+
     @property
     def K_game(self) -> np.ndarray | None:
         """The controller in the game's convention, ``u1 = K_game x``: ``-K``."""
         return None if self.K is None else -self.K
+
+    def __repr__(self) -> str:
+        return f"LevelTest(gamma={self.gamma:.10g}, {self.information}, {self.reason}; {self.convention})"
 
     @property
     def margin(self) -> float | None:

@@ -52,7 +52,7 @@ from ..errors import NotStabilizingError
 from ..monitor import ProgressCallback, notify
 from .level import PSD_RTOL, LevelTest, level_test
 from .output import OutputLevelTest, output_level_test
-from .plant import Plant, as_plant, closed_loop_norm, default_information, lqr_gain
+from .plant import HINF_CONVENTION, Plant, as_plant, closed_loop_norm, default_information, lqr_gain
 from .standing import INFORMATION, require_standing_assumptions
 
 __all__ = ["OptimalLevel", "optimal_level", "ATOL_RATIO", "DEFAULT_RTOL", "markov_lower_bound"]
@@ -117,10 +117,19 @@ class OptimalLevel:
     lower_bound: float
     information: str = "state"
 
+    #: the sign convention of the gains of the end tests (the conventions page)
+    convention = HINF_CONVENTION
+
     @property
     def bracket(self) -> tuple[float, float]:
         """``(gamma_lo, gamma_hi)``."""
         return (self.gamma_lo, self.gamma_hi)
+
+    def __repr__(self) -> str:
+        return (
+            f"OptimalLevel(gamma* in [{self.gamma_lo:.10g}, {self.gamma_hi:.10g}], {self.information}, "
+            f"{self.bracket_tests} level tests, converged={self.converged}; {self.convention})"
+        )
 
 
 def _complement(D: np.ndarray) -> np.ndarray:

@@ -64,7 +64,7 @@ from ..errors import InvalidOptionError, NotStabilizingError
 from ..linalg import EPS, min_eig, symmetrize
 from .level import MARGIN_RTOL, PSD_RTOL, LevelTest, level_test
 from .norm import HinfNorm, hinf_norm
-from .plant import NORM_RTOL, Plant, check_level, realization
+from .plant import HINF_CONVENTION, NORM_RTOL, Plant, check_level, realization
 
 __all__ = [
     "OutputLevelTest",
@@ -118,10 +118,16 @@ class OutputLevelTest:
     coupling_margin: float | None = None
     information: str = "output"
 
+    #: the sign convention of the tests' gains (the conventions page)
+    convention = HINF_CONVENTION
+
     @property
     def X(self) -> np.ndarray | None:
         """The full-information GARE solution."""
         return self.x.X
+
+    def __repr__(self) -> str:
+        return f"OutputLevelTest(gamma={self.gamma:.10g}, {self.reason}; {self.convention})"
 
     @property
     def Y(self) -> np.ndarray | None:

@@ -72,7 +72,12 @@ __all__ = [
     "plant_matrices",
     "realization",
     "default_information",
+    "HINF_CONVENTION",
 ]
+
+#: the sign convention of every state-feedback gain :mod:`lqgame.hinf` reports (its games' gains are
+#: ``K_game = -K`` in :data:`lqgame.game.GAME_CONVENTION`; the conventions page has the table)
+HINF_CONVENTION = "u = -K x, w = L x, x+ = A x + Bw w + Bu u"
 
 #: relative accuracy of the closed-loop norms computed here (the certificates of a design)
 NORM_RTOL = 1e-10

@@ -54,6 +54,7 @@ from .norm import HinfNorm
 from .optimal import OptimalLevel, optimal_level
 from .output import OutputDesign, OutputLevelTest, design_output, output_level_test
 from .plant import (
+    HINF_CONVENTION,
     Plant,
     as_gain,
     as_plant,
@@ -134,7 +135,7 @@ class HinfDesign:
     X_error: float | None = None
     sweep: Continuation | None = None
     plant: Plant | None = field(default=None, repr=False)
-    convention: str = "u = -K x, w = L x"
+    convention: str = HINF_CONVENTION
 
     @property
     def hinf_norm(self) -> float:
@@ -196,10 +197,19 @@ class Continuation:
     failed_level: float | None = None
     bracket: tuple[float, float] | None = None
 
+    #: the sign convention of the designs' gains (the conventions page)
+    convention = HINF_CONVENTION
+
     @property
     def design(self) -> HinfDesign | None:
         """The design of the last level reached."""
         return self.levels[-1] if self.levels else None
+
+    def __repr__(self) -> str:
+        return (
+            f"Continuation(gamma={self.gamma:.10g}, {len(self.levels)} levels, converged={self.converged}; "
+            f"{self.convention})"
+        )
 
 
 def _design(plant: Plant, method: str, K, L, X, test: LevelTest, result: Result | None) -> HinfDesign:

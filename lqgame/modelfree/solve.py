@@ -103,7 +103,7 @@ from ..linalg import eigenvalues, readonly, solve_value_lyapunov, symmetric_eig_
 from ..loop import MODEL_FREE, LeaderLoop, LoopOptions, StopRun, loop_options, make_result
 from ..monitor import ProgressCallback, counting
 from ..policy import as_policy, closed_loop, stage_cost_matrix
-from ..results import Iterate, Result
+from ..results import Iterate, Result, start_kind
 from .oracles import (
     DEFAULT_MAX_SAMPLES,
     Estimate,
@@ -807,4 +807,4 @@ def solve(
         progress, f"model-free {options.leader}-leader iterations", options.max_iter, callback,
         lambda it: f"estimated distance {it.residual:.3g}",
     )  # fmt: skip
-    return LeaderLoop(oracle, options, observe).run(L0, M0)
+    return dataclasses.replace(LeaderLoop(oracle, options, observe).run(L0, M0), init=start_kind(init))

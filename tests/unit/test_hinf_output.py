@@ -434,7 +434,9 @@ def test_cli_output_feedback_names_the_failing_assumption_and_state_feedback_sti
     assert "output-feedback standing assumption 'D21 full row rank' fails" in because
     code, out, err = _run(["hinf", "-", "--json", "--state-feedback"], _file("he1"))
     assert code == 0, err
-    assert json.loads(out)["information"] == "state" and json.loads(out)["convention"] == "u = -K x, w = L x"
+    payload = json.loads(out)
+    assert payload["information"] == "state"
+    assert payload["convention"] == "u = -K x, w = L x, x+ = A x + Bw w + Bu u"
     code, _, err = _run(["hinf", "-", "--method", "quasi-newton"], _file("he4"))
     assert code == 2 and "--method quasi-newton: the leaders design state feedback" in err
 
