@@ -768,14 +768,15 @@ def best_response(
     callback = check.callback("callback", callback)
     frame = Frame(game, OTHER[player])  # the responder is the frame's follower, the working game's player 1
     work = frame.work
-    policy = np.asarray(policy, dtype=float)
-    if policy.shape != (work.m2, work.n):
-        raise InvalidOptionError(
-            f"policy: expected {frame.leader} of shape {(work.m2, work.n)}; found {policy.shape}"
-        )
+    policy = check.real_matrix(
+        "policy", policy, (work.m2, work.n), f"the other player's policy {frame.leader}"
+    )
     policy = frame.leader_in(policy)
     if warm_start is not None:
-        warm_start = frame.follower_in(warm_start)
+        shape, follower = (work.m1, work.n), OTHER[frame.leader]
+        warm_start = frame.follower_in(
+            check.real_matrix("warm_start", warm_start, shape, f"a policy {follower}")
+        )
     observe = callback
     if callback is not None:
 

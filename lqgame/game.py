@@ -34,6 +34,7 @@ import numpy as np
 
 from .errors import InvalidGameError, InvalidOptionError, count_of
 from .linalg import EPS, readonly
+from .validation import describe, non_real_entry
 
 __all__ = [
     "LQGame",
@@ -84,6 +85,11 @@ def as_matrix(name: str, value: Any) -> np.ndarray:
         }
         found = kinds.get(arr.dtype.kind, f"dtype {arr.dtype}")
         raise InvalidGameError(f"{name}: expected a 2-D array of real numbers; found {found}")
+    hidden = None if isinstance(value, np.ndarray) else non_real_entry(value)
+    if hidden is not None:  # numpy reads True in [[0.5, True]] as 1.0
+        raise InvalidGameError(
+            f"{name}: expected a 2-D array of real numbers; found {describe(hidden[1])} at index {hidden[0]}"
+        )
     if arr.ndim != 2:
         raise InvalidGameError(
             f"{name}: expected a 2-D array (a matrix; write a 1x1 matrix as [[x]]); "

@@ -1,5 +1,10 @@
 """Value, gradients, natural gradients and curvature of ``f(K, L) = Tr(X Sigma)``.
 
+Every kernel takes the game, then the policies ``K, L``, then the value and state matrices ``X, Y`` it
+reuses, in that order, and its options (``leader=``) by keyword. Its arguments are checked against the
+game (shapes, finite real entries): a wrong one raises :class:`~lqgame.errors.InvalidOptionError`
+naming it.
+
 Formulas (ERRATA 1-3, 7, 13, 16), with ``A_KL = A - B1 K - B2 L``:
 
 - value matrix    ``X = A_KL' X A_KL + Q + K'R1K - L'R2L``
@@ -15,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import validation
 from .errors import InvalidOptionError, NotStabilizingError
 from .game import LQGame
 from .linalg import solve_state_lyapunov, solve_symmetric, solve_value_lyapunov, spectral_radius, symmetrize
@@ -43,17 +49,21 @@ def as_policy(value, shape: tuple[int, int], name: str, who: str) -> np.ndarray:
     ``name`` is the argument's name and ``who`` the player it belongs to, e.g.
     ``as_policy(init, (m2, n), "init", "L-leader")``.
     """
-    try:
-        P = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidOptionError(f"{name}: expected the {who}'s policy, an array of shape {shape}") from None
-    if P.shape != shape:
-        raise InvalidOptionError(
-            f"{name}: expected the {who}'s policy of shape {shape}; found shape {P.shape}"
-        )
-    if not np.all(np.isfinite(P)):
-        raise InvalidOptionError(f"{name}: expected finite entries in the {who}'s policy")
-    return P
+    return validation.real_matrix(name, value, shape, f"the {who}'s policy")
+
+
+def _pair(game: LQGame, K, L) -> tuple[np.ndarray, np.ndarray]:
+    """``K`` and ``L`` checked against ``game`` (a kernel's arguments; messages name them)."""
+    validation.instance("game", game, LQGame, "an LQGame")
+    n = game.n
+    K = validation.real_matrix("K", K, (game.m1, n), "player 1's policy K")
+    return K, validation.real_matrix("L", L, (game.m2, n), "player 2's policy L")
+
+
+def _square(game: LQGame, M, name: str, what: str) -> np.ndarray:
+    """A value or state matrix checked against ``game``."""
+    validation.instance("game", game, LQGame, "an LQGame")
+    return validation.real_matrix(name, M, (game.n, game.n), what)
 
 
 def _folded(game: LQGame, K: np.ndarray, L: np.ndarray) -> tuple[LQGame, np.ndarray, np.ndarray]:
@@ -69,12 +79,14 @@ def closed_loop(game: LQGame, K: np.ndarray, L: np.ndarray) -> np.ndarray:
     With a discount ``b`` (or cross terms) it is the folded game's, ``sqrt(b) (A - B1 K - B2 L)``:
     the matrix whose spectral radius decides stability.
     """
+    K, L = _pair(game, K, L)
     game, K, L = _folded(game, K, L)
     return game.A - game.B1 @ K - game.B2 @ L
 
 
 def stage_cost_matrix(game: LQGame, K: np.ndarray, L: np.ndarray) -> np.ndarray:
     """Stage-cost matrix ``Q + K'R1K - L'R2L`` (plus ``S1 K + K'S1' + S2 L + L'S2'``; possibly indefinite)."""
+    K, L = _pair(game, K, L)
     game, K, L = _folded(game, K, L)
     return symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
 
@@ -106,6 +118,7 @@ def value_matrix(game: LQGame, K: np.ndarray, L: np.ndarray) -> np.ndarray:
     >>> bool(np.allclose(A.T @ X @ A + stage_cost_matrix(g, K, L), X))
     True
     """
+    K, L = _pair(game, K, L)
     game, K, L = _folded(game, K, L)
     A_cl = closed_loop(game, K, L)
     _require_stable(A_cl, "value_matrix")
@@ -120,6 +133,7 @@ def state_matrix(game: LQGame, K: np.ndarray, L: np.ndarray) -> np.ndarray:
     NotStabilizingError
         If ``A_KL`` is not Schur.
     """
+    K, L = _pair(game, K, L)
     game, K, L = _folded(game, K, L)
     A_cl = closed_loop(game, K, L)
     _require_stable(A_cl, "state_matrix")
@@ -128,6 +142,7 @@ def state_matrix(game: LQGame, K: np.ndarray, L: np.ndarray) -> np.ndarray:
 
 def cost(game: LQGame, K: np.ndarray, L: np.ndarray) -> float:
     """Objective ``f(K, L) = Tr(X(K, L) Sigma)`` on the stabilizing set."""
+    K, L = _pair(game, K, L)
     return float(np.sum(value_matrix(game, K, L) * game.Sigma))
 
 
@@ -137,18 +152,23 @@ def U_matrix(game: LQGame, K: np.ndarray, L: np.ndarray, X: np.ndarray) -> np.nd
     With a discount or cross terms it is the folded game's ``U`` (``R1 K + S1' - B1~'X A_KL``), which
     is the natural gradient in the user's coordinates too: the change of variables is a shift.
     """
+    K, L = _pair(game, K, L)
+    X = _square(game, X, "X", "the value matrix X(K, L)")
     game, K, L = _folded(game, K, L)
     return game.R1 @ K - game.B1.T @ X @ closed_loop(game, K, L)
 
 
 def V_matrix(game: LQGame, K: np.ndarray, L: np.ndarray, X: np.ndarray) -> np.ndarray:
     """``V = -R2 L - B2' X A_KL``: half the natural gradient of ``f`` in ``L`` (folded game's, see ``U``)."""
+    K, L = _pair(game, K, L)
+    X = _square(game, X, "X", "the value matrix X(K, L)")
     game, K, L = _folded(game, K, L)
     return -game.R2 @ L - game.B2.T @ X @ closed_loop(game, K, L)
 
 
 def gradients(game: LQGame, K: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Euclidean gradients ``(grad_K f, grad_L f) = (2 U Y, 2 V Y)`` (ERRATA 3)."""
+    K, L = _pair(game, K, L)
     X = value_matrix(game, K, L)
     Y = state_matrix(game, K, L)
     return 2 * U_matrix(game, K, L, X) @ Y, 2 * V_matrix(game, K, L, X) @ Y
@@ -156,6 +176,7 @@ def gradients(game: LQGame, K: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, n
 
 def natural_gradients(game: LQGame, K: np.ndarray, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Natural gradients ``(N_K, N_L) = (2U, 2V)``: the gradients in the metric ``Y``."""
+    K, L = _pair(game, K, L)
     X = value_matrix(game, K, L)
     return 2 * U_matrix(game, K, L, X), 2 * V_matrix(game, K, L, X)
 
@@ -174,12 +195,14 @@ def O_matrix(game: LQGame, X: np.ndarray, *, leader: str = "L") -> np.ndarray:
     NotStabilizingError
         If the follower's block (``R1 + B1'XB1`` for the L-leader,
         ``R2 - B2'XB2`` for the K-leader) is singular.
+    InvalidOptionError
+        ``X`` not a finite real ``(n, n)`` matrix, or ``leader`` not ``"L"`` or ``"K"``.
     """
+    leader = validation.choice("leader", leader, ("L", "K"))
+    X = _square(game, X, "X", "a value matrix")
     game = game.folded()
     if leader == "K":
         return O_matrix(game.mirrored(), -X, leader="L")
-    if leader != "L":
-        raise InvalidOptionError(f"leader: expected 'L' or 'K'; found {leader!r}")
     return curvature(game, X, game.B2.T @ X)
 
 
@@ -232,6 +255,9 @@ def hessian_value_function(game: LQGame, X: np.ndarray, Y: np.ndarray, *, leader
         ``E -> -/+ 2 O E Y`` (``O`` from :func:`O_matrix`), which costs ``O(m n^2)`` a product;
         its eigenvalues are the products of those of ``O`` and ``Y``, times ``-/+ 2``.
     """
+    X = _square(game, X, "X", "the value matrix X*")
+    Y = _square(game, Y, "Y", "the state matrix Y*")
+    leader = validation.choice("leader", leader, ("L", "K"))
     m = game.m2 if leader == "L" else game.m1
     size = m * game.n
     if size * size > HESSIAN_MAX_ENTRIES:

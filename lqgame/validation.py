@@ -35,6 +35,9 @@ __all__ = [
     "callback",
     "instance",
     "one_of_or_number",
+    "non_real_entry",
+    "describe",
+    "real_matrix",
 ]
 
 
@@ -44,6 +47,81 @@ def _is_real(value: Any) -> bool:
 
 def _is_integer(value: Any) -> bool:
     return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def non_real_entry(value: Any, index: tuple[int, ...] = ()) -> tuple[tuple[int, ...], Any] | None:
+    """The first entry of a nested sequence or array that is not a real number, with its index.
+
+    ``numpy.asarray([[0.5, True]])`` reads ``True`` as ``1.0`` and ``numpy.asarray([[1, "2"]])`` makes
+    strings of both, so a matrix is checked entry by entry before it is converted: booleans, strings,
+    ``None`` and complex numbers are not real numbers here. ``None`` when every entry is real.
+
+    Examples
+    --------
+    >>> non_real_entry([[0.5, True], [0, 0.5]])
+    ((0, 1), True)
+    >>> non_real_entry(np.eye(2)) is None
+    True
+    """
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind in "iuf":
+            return None
+        if value.dtype.kind != "O":
+            return (index + (0,) * value.ndim, value.flat[0]) if value.size else None
+        for i in np.ndindex(value.shape):
+            found = non_real_entry(value[i], index + i)
+            if found is not None:
+                return found
+        return None
+    if isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            if type(v) is float or type(v) is int:  # the common case, without a call
+                continue
+            found = non_real_entry(v, index + (i,))
+            if found is not None:
+                return found
+        return None
+    return None if _is_real(value) else (index, value)
+
+
+def describe(value: Any) -> str:
+    """``value`` as a message names what was found: ``True (a boolean)``, ``'x' (a string)``, ..."""
+    kinds = ((bool, np.bool_), "a boolean"), (str, "a string"), (type(None), "null"), (complex, "complex")
+    for types, word in kinds:
+        if isinstance(value, types):
+            return f"{value!r} ({word})"
+    return f"{value!r} ({type(value).__name__})"
+
+
+def real_matrix(name: str, value: Any, shape: tuple[int, int], what: str) -> np.ndarray:
+    """``value`` as a finite float array of ``shape``, or :class:`InvalidOptionError` naming ``name``.
+
+    ``what`` says what the argument is (``"player 1's policy K"``), for the message: the argument,
+    what was expected (``what`` of ``shape``, finite real entries) and what was found.
+
+    Examples
+    --------
+    >>> real_matrix("K", [[0.5, 0.1]], (1, 2), "player 1's policy").shape
+    (1, 2)
+    """
+    hidden = non_real_entry(value)
+    if hidden is not None:
+        raise InvalidOptionError(
+            f"{name}: expected {what}, real numbers of shape {shape}; found {describe(hidden[1])}"
+            + (f" at index {hidden[0]}" if hidden[0] else "")
+        )
+    try:
+        M = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidOptionError(
+            f"{name}: expected {what}, an array of shape {shape}; found {type(value).__name__}"
+        ) from None
+    if M.shape != shape:
+        raise InvalidOptionError(f"{name}: expected {what} of shape {shape}; found shape {M.shape}")
+    if not np.all(np.isfinite(M)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(M))[0])
+        raise InvalidOptionError(f"{name}: expected finite entries in {what}; found {M[bad]} at index {bad}")
+    return M
 
 
 def _expected(name: str, what: str, value: Any) -> InvalidOptionError:

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..errors import InvalidGameError, InvalidOptionError, count_of
 from ..game import LQGame, as_matrix
 from ..linalg import readonly, symmetrize
@@ -522,13 +523,4 @@ def closed_loop_norm(plant: Plant, K: np.ndarray, *, rtol: float = NORM_RTOL) ->
 
 def as_gain(plant: Plant, K, name: str = "init") -> np.ndarray:
     """``K`` as a finite ``(m_u, n)`` gain, or :class:`InvalidOptionError` naming ``name``."""
-    try:
-        K = np.array(K, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidOptionError(f"{name}: expected a gain K of shape ({plant.m_u}, {plant.n})") from None
-    if K.shape != (plant.m_u, plant.n) or not np.all(np.isfinite(K)):
-        raise InvalidOptionError(
-            f"{name}: expected a finite gain K of shape ({plant.m_u}, {plant.n}) (u = -K x); "
-            f"found shape {K.shape}"
-        )
-    return K
+    return validation.real_matrix(name, K, (plant.m_u, plant.n), "a gain K (u = -K x)")

@@ -330,11 +330,12 @@ def test_an_rblq_object_or_seven_arguments_not_both_nor_fewer():
     with pytest.raises(InvalidOptionError, match=r"problem: expected a quantecon.RBLQ object or the LQGame"):
         robust_rule(args)
     with pytest.raises(
-        InvalidOptionError, match=r"F: expected a finite matrix of shape \(1, 3\) \(the control u = -F x\)"
+        InvalidOptionError,
+        match=r"F: expected a real matrix \(the control u = -F x\) of shape \(1, 3\); found shape",
     ):
         F_to_K(game_from_rblq(*args), np.zeros(3))
     with pytest.raises(
-        InvalidOptionError, match=r"K: expected a finite matrix of shape \(1, 3\).*non-finite"
+        InvalidOptionError, match=r"K: expected finite entries in a real matrix \(the shock w = K x\); found"
     ):
         K_to_F(game_from_rblq(*args), np.full((1, 3), np.nan))
 

@@ -396,7 +396,7 @@ def test_bad_plants_are_refused_naming_the_argument(kwargs, error, match):
         (lambda s: synthesize(s, 2.0, max_iter=5), "max_iter: options of the leaders"),
         (
             lambda s: synthesize(s, 2.0, method="quasi-newton", init=np.zeros((2, 2))),
-            r"init: expected a finite gain K of shape \(1, 2\)",
+            r"init: expected a gain K \(u = -K x\) of shape \(1, 2\); found shape \(2, 2\)",
         ),
         (lambda s: level_test(as_plant(s), 2.0, tol=2.0), "tol: expected a number in"),
         (lambda s: optimal_level(object()), "plant: expected a lqgame.hinf.Plant"),

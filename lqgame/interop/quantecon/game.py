@@ -232,15 +232,4 @@ def with_theta(game: LQGame, theta: float) -> LQGame:
 
 def gain_matrix(name: str, value: Any, shape: tuple[int, int], meaning: str) -> np.ndarray:
     """A finite gain matrix of the given shape, or :class:`InvalidOptionError` naming it."""
-    try:
-        M = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidOptionError(
-            f"{name}: expected a real matrix of shape {shape} ({meaning}); found {value!r}"
-        ) from None
-    if M.shape != shape or not np.all(np.isfinite(M)):
-        found = f"shape {M.shape}" if M.shape != shape else "non-finite entries"
-        raise InvalidOptionError(
-            f"{name}: expected a finite matrix of shape {shape} ({meaning}); found {found}"
-        )
-    return M
+    return check.real_matrix(name, value, shape, f"a real matrix ({meaning})")
