@@ -14,7 +14,9 @@ import dataclasses
 import inspect
 import io
 import json
+import re
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -157,3 +159,91 @@ def test_the_gain_in_the_other_convention_is_that_gain():
     assert np.array_equal(design.K_game, -design.K) and np.array_equal(result.K_hinf, -result.K)
     # the same closed loop in both conventions: A + Bu u with u = -K x, and A - B1 u1 with u1 = K_game x
     assert np.allclose(plant.A - plant.Bu @ design.K, game.A - game.B1 @ design.K_game, rtol=0, atol=0)
+
+
+# ------------------------------------------------------------------ the vocabulary page
+PAGE = Path(__file__).resolve().parents[2] / "docs" / "vocabulary.md"
+
+
+def _table_rows() -> list[list[str]]:
+    text = PAGE.read_text(encoding="utf-8")
+    rows = [line.strip("|").split(" | ") for line in text.splitlines() if line.startswith("| ")]
+    return [r for r in rows if r[0] != "concept"]
+
+
+def _items(cell: str) -> list[str]:
+    return re.findall(r"`([^`]+)`", cell)
+
+
+def _python_name(item: str) -> None:
+    """Fail unless ``item`` (``Name``, ``Name()``, ``Name.attr``, ``name(arg=, ...)``) names what exists."""
+    spaces = (lqgame, lqgame.hinf, lqgame.interop.quantecon)
+    head, _, call = item.partition("(")
+    owner, _, attr = head.partition(".")
+    obj = next((getattr(s, owner) for s in spaces if hasattr(s, owner)), None)
+    assert obj is not None, f"{item}: no {owner} in lqgame, lqgame.hinf or lqgame.interop.quantecon"
+    if attr:
+        names = {f.name for f in dataclasses.fields(obj)} if dataclasses.is_dataclass(obj) else set()
+        assert attr in names or hasattr(obj, attr), f"{item}: {owner} has no {attr}"
+    args = [a.strip().rstrip("=") for a in call.rstrip(")").split(",") if a.strip()]
+    params = inspect.signature(obj).parameters if args else {}
+    assert all(a in params for a in args), f"{item}: {owner} takes no {set(args) - set(params)}"
+
+
+def _json_keys(obj) -> set[str]:
+    if isinstance(obj, dict):
+        return set(obj) | {k for v in obj.values() for k in _json_keys(v)}
+    if isinstance(obj, list):
+        return {k for v in obj for k in _json_keys(v)}
+    return set()
+
+
+def _every_json_key() -> set[str]:
+    keys = set()
+    for argv, stdin in (
+        (["solve", EXAMPLE, "--json"], ""),
+        (["check", EXAMPLE, "--json"], ""),
+        (["hinf", "-", "--json", "--method", "quasi-newton"], _plant_file("toy")),
+    ):
+        code, out, err = run(argv, stdin)
+        assert code == 0, err
+        keys |= _json_keys(json.loads(out))
+    return keys
+
+
+def _flags() -> set[str]:
+    parser = cli.build_parser()
+    subs = [a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction"]
+    return {s for sub in subs for p in sub.choices.values() for a in p._actions for s in a.option_strings}
+
+
+def test_the_vocabulary_table_names_what_exists():
+    rows = _table_rows()
+    assert len(rows) >= 40
+    keys, flags = _every_json_key(), _flags()
+    for concept, python, in_json, command in rows:
+        for item in _items(python):
+            _python_name(item)
+        for item in _items(in_json):
+            if item.startswith('"'):
+                assert item.strip('"') in keys, f"{concept}: no JSON key {item}"
+        for item in _items(command):
+            if item.startswith("--"):
+                assert item.split()[0] in flags, f"{concept}: no flag {item}"
+
+
+def test_the_table_check_finds_a_wrong_name():
+    with pytest.raises(AssertionError, match="OptimalLevel has no tests"):
+        _python_name("OptimalLevel.tests")
+    with pytest.raises(AssertionError, match="takes no"):
+        _python_name("best_response(step=)")
+
+
+def test_the_conventions_table_names_each_convention_as_the_results_do():
+    page = (PAGE.parent / "conventions.md").read_text(encoding="utf-8")
+    table = [line for line in page.splitlines() if line.startswith("|")]
+    assert len([line for line in table if line.startswith("|---")]) == 1  # one table
+    named = next(line for line in table if line.startswith("| named in every result |"))
+    assert f"`{GAME_CONVENTION}`" in named and f"`{HINF_CONVENTION}`" in named
+    other = next(line for line in table if line.startswith("| the other convention's gain |"))
+    assert "`K_game`" in other and "`K_hinf`" in other
