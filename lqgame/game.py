@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from . import validation
 from .errors import InvalidGameError, InvalidOptionError, count_of
 from .linalg import EPS, readonly
 from .validation import describe, non_real_entry
@@ -45,6 +46,8 @@ __all__ = [
     "unfolded",
     "MAX_GAME_FILE_BYTES",
     "GAME_CONVENTION",
+    "game_policy",
+    "game_square",
 ]
 
 #: the sign convention of every gain of a game: the paper's, a minus in front of each player's input
@@ -403,6 +406,27 @@ class LQGame:
         if unknown:
             raise InvalidGameError(f"game: unknown key(s) {', '.join(unknown)}; expected {', '.join(known)}")
         return cls(**{k: data[k] for k in known if k in data})
+
+
+#: what a message calls each player's policy
+_POLICY_WORDS = {"K": "player 1's policy K", "L": "player 2's policy L"}
+
+
+def game_policy(game: LQGame, player: str, value: Any, name: str) -> np.ndarray:
+    """``value`` as a policy of ``player`` (``"K"``: ``(m1, n)``, ``"L"``: ``(m2, n)``) of ``game``.
+
+    How the kernels check their arguments: :class:`InvalidOptionError` naming ``name`` when ``game`` is
+    no :class:`LQGame`, or ``value`` not a finite real matrix of the player's shape.
+    """
+    validation.instance("game", game, LQGame, "an LQGame")
+    m = game.m1 if player == "K" else game.m2
+    return validation.real_matrix(name, value, (m, game.n), _POLICY_WORDS[player])
+
+
+def game_square(game: LQGame, value: Any, name: str, what: str) -> np.ndarray:
+    """``value`` as an ``(n, n)`` matrix of ``game`` (a value or state matrix; ``what`` names it)."""
+    validation.instance("game", game, LQGame, "an LQGame")
+    return validation.real_matrix(name, value, (game.n, game.n), what)
 
 
 def unfolded(game: LQGame, *, S1: Any = None, S2: Any = None, discount: float = 1.0) -> LQGame:

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import validation
 from .errors import InvalidOptionError, NotStabilizingError
-from .game import LQGame
+from .game import LQGame, game_policy, game_square
 from .linalg import solve_state_lyapunov, solve_symmetric, solve_value_lyapunov, spectral_radius, symmetrize
 
 __all__ = [
@@ -54,16 +54,7 @@ def as_policy(value, shape: tuple[int, int], name: str, who: str) -> np.ndarray:
 
 def _pair(game: LQGame, K, L) -> tuple[np.ndarray, np.ndarray]:
     """``K`` and ``L`` checked against ``game`` (a kernel's arguments; messages name them)."""
-    validation.instance("game", game, LQGame, "an LQGame")
-    n = game.n
-    K = validation.real_matrix("K", K, (game.m1, n), "player 1's policy K")
-    return K, validation.real_matrix("L", L, (game.m2, n), "player 2's policy L")
-
-
-def _square(game: LQGame, M, name: str, what: str) -> np.ndarray:
-    """A value or state matrix checked against ``game``."""
-    validation.instance("game", game, LQGame, "an LQGame")
-    return validation.real_matrix(name, M, (game.n, game.n), what)
+    return game_policy(game, "K", K, "K"), game_policy(game, "L", L, "L")
 
 
 def _folded(game: LQGame, K: np.ndarray, L: np.ndarray) -> tuple[LQGame, np.ndarray, np.ndarray]:
@@ -153,7 +144,7 @@ def U_matrix(game: LQGame, K: np.ndarray, L: np.ndarray, X: np.ndarray) -> np.nd
     is the natural gradient in the user's coordinates too: the change of variables is a shift.
     """
     K, L = _pair(game, K, L)
-    X = _square(game, X, "X", "the value matrix X(K, L)")
+    X = game_square(game, X, "X", "the value matrix X(K, L)")
     game, K, L = _folded(game, K, L)
     return game.R1 @ K - game.B1.T @ X @ closed_loop(game, K, L)
 
@@ -161,7 +152,7 @@ def U_matrix(game: LQGame, K: np.ndarray, L: np.ndarray, X: np.ndarray) -> np.nd
 def V_matrix(game: LQGame, K: np.ndarray, L: np.ndarray, X: np.ndarray) -> np.ndarray:
     """``V = -R2 L - B2' X A_KL``: half the natural gradient of ``f`` in ``L`` (folded game's, see ``U``)."""
     K, L = _pair(game, K, L)
-    X = _square(game, X, "X", "the value matrix X(K, L)")
+    X = game_square(game, X, "X", "the value matrix X(K, L)")
     game, K, L = _folded(game, K, L)
     return -game.R2 @ L - game.B2.T @ X @ closed_loop(game, K, L)
 
@@ -199,7 +190,7 @@ def O_matrix(game: LQGame, X: np.ndarray, *, leader: str = "L") -> np.ndarray:
         ``X`` not a finite real ``(n, n)`` matrix, or ``leader`` not ``"L"`` or ``"K"``.
     """
     leader = validation.choice("leader", leader, ("L", "K"))
-    X = _square(game, X, "X", "a value matrix")
+    X = game_square(game, X, "X", "a value matrix")
     game = game.folded()
     if leader == "K":
         return O_matrix(game.mirrored(), -X, leader="L")
@@ -255,8 +246,8 @@ def hessian_value_function(game: LQGame, X: np.ndarray, Y: np.ndarray, *, leader
         ``E -> -/+ 2 O E Y`` (``O`` from :func:`O_matrix`), which costs ``O(m n^2)`` a product;
         its eigenvalues are the products of those of ``O`` and ``Y``, times ``-/+ 2``.
     """
-    X = _square(game, X, "X", "the value matrix X*")
-    Y = _square(game, Y, "Y", "the state matrix Y*")
+    X = game_square(game, X, "X", "the value matrix X*")
+    Y = game_square(game, Y, "Y", "the state matrix Y*")
     leader = validation.choice("leader", leader, ("L", "K"))
     m = game.m2 if leader == "L" else game.m1
     size = m * game.n

@@ -25,7 +25,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .errors import AssumptionError, NotStabilizingError, UnresolvedError
-from .game import GAME_CONVENTION, LQGame
+from .game import GAME_CONVENTION, LQGame, game_policy, game_square
 from .linalg import (
     EPS,
     closed_loop_certificate,
@@ -75,7 +75,8 @@ def follower_riccati_map(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarr
     ``-follower_riccati_map(game.mirrored(), K, -X)``. A game with a discount or cross terms
     is evaluated on its folded form (:meth:`lqgame.LQGame.folded`), ``L`` in the user's coordinates.
     """
-    L = game.folded_policy("L", L)
+    X = game_square(game, X, "X", "a value matrix")
+    L = game.folded_policy("L", game_policy(game, "L", L, "L"))
     game = game.folded()
     A_L = game.A - game.B2 @ L
     Qt = game.Q - L.T @ game.R2 @ L
@@ -84,6 +85,7 @@ def follower_riccati_map(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarr
 
 def best_response_gain(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarray:
     """Gain ``K = (R1 + B1'XB1)^{-1} B1' X (A - B2 L)`` defined by a value matrix ``X`` (user coordinates)."""
+    L, X = game_policy(game, "L", L, "L"), game_square(game, X, "X", "a value matrix")
     std = game.folded()
     _, E, F = _follower_terms(std, game.folded_policy("L", L), X)
     return game.user_policy("K", solve_symmetric(E, F))
@@ -317,13 +319,14 @@ def solve_follower_riccati(
     A game with a discount or cross terms is solved on its folded form
     (:meth:`lqgame.LQGame.folded`); ``L`` and the returned ``K`` are in the user's coordinates.
     """
+    L = game_policy(game, "L", L, "L")
     std = game.folded()
     if warm_start is None:
         warm = ()
     elif isinstance(warm_start, np.ndarray):
-        warm = (game.folded_policy("K", np.asarray(warm_start, dtype=float)),)
+        warm = (game.folded_policy("K", game_policy(game, "K", warm_start, "warm_start")),)
     else:
-        warm = tuple(game.folded_policy("K", np.asarray(K0, dtype=float)) for K0 in warm_start)
+        warm = tuple(game.folded_policy("K", game_policy(game, "K", K0, "warm_start")) for K0 in warm_start)
     sol = _follower_riccati(std, game.folded_policy("L", L), warm, spectrum, direct)
     return sol if std is game else dataclasses.replace(sol, K=game.user_policy("K", sol.K))
 
@@ -590,6 +593,7 @@ def _stacked(game: LQGame) -> tuple[np.ndarray, np.ndarray]:
 
 def gare_residual(game: LQGame, X: np.ndarray) -> float:
     """Relative residual of the GARE ``A'XA - X + Q - A'XB (R + B'XB)^{-1} B'XA`` at ``X`` (folded game)."""
+    X = game_square(game, X, "X", "a value matrix")
     game = game.folded()
     return _gare_residual(game, *_stacked(game), X)
 

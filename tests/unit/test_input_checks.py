@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import lqgame
-from lqgame import cli, examples, policy
+from lqgame import cli, examples, policy, riccati
 from lqgame.hinf import Plant, synthesize
 
 GAME = dict(
@@ -78,15 +78,19 @@ def test_a_plant_name_that_is_not_a_string(name):
 
 
 # ------------------------------------------------------------------ the kernels' shapes
+#: the Riccati kernels that take a policy or a value matrix
+RICCATI_KERNELS = ("follower_riccati_map", "best_response_gain", "solve_follower_riccati", "gare_residual")
+
+
 def _kernels():
-    """Each public kernel of lqgame.policy with the arguments of a valid call at a stabilizing pair."""
+    """Each public kernel of lqgame.policy and lqgame.riccati with the arguments of a valid call."""
     game = examples.load("zhang_case1")
     star = lqgame.solve_gare(game)
     K, L, X, Y = star.K, star.L, star.X, star.Y
     values = {"game": game, "K": K, "L": L, "X": X, "Y": Y}
     out = []
-    for name in policy.__all__:
-        f = getattr(policy, name)
+    for module, name in [(policy, n) for n in policy.__all__] + [(riccati, n) for n in RICCATI_KERNELS]:
+        f = getattr(module, name)
         if not callable(f) or name in ("as_policy", "curvature"):
             continue
         params = [p for p in inspect.signature(f).parameters.values() if p.kind is p.POSITIONAL_OR_KEYWORD]

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import lqgame
-from lqgame import cli, examples, policy, systems
+from lqgame import cli, examples, policy, riccati, systems
 from lqgame.game import GAME_CONVENTION
 from lqgame.hinf import OptimalLevel, optimal_level, synthesize
 from lqgame.hinf.plant import HINF_CONVENTION
@@ -91,12 +91,17 @@ def test_the_old_names_are_gone():
 ARGUMENT_ORDER = ("game", "K", "L", "X", "Y")
 
 
-@pytest.mark.parametrize(
-    "name",
-    [n for n in policy.__all__ if callable(getattr(policy, n)) and n not in ("as_policy", "curvature")],
-)
-def test_the_kernels_share_one_argument_order(name):
-    params = inspect.signature(getattr(policy, name)).parameters.values()
+KERNELS = [
+    (policy, n) for n in policy.__all__ if n not in ("as_policy", "curvature", "HESSIAN_MAX_ENTRIES")
+] + [
+    (riccati, n)
+    for n in ("follower_riccati_map", "best_response_gain", "solve_follower_riccati", "gare_residual")
+]
+
+
+@pytest.mark.parametrize("module, name", KERNELS, ids=[n for _, n in KERNELS])
+def test_the_kernels_share_one_argument_order(module, name):
+    params = inspect.signature(getattr(module, name)).parameters.values()
     positional = [p.name for p in params if p.kind is p.POSITIONAL_OR_KEYWORD]
     assert positional[0] == "game"
     assert all(p in ARGUMENT_ORDER for p in positional), positional
