@@ -40,7 +40,7 @@ def test_optimal_level_reports_every_level_test_with_the_bracket():
     events = []
     opt = optimal_level(systems.load("he1"), progress=events.append)
     tests = [e for e in events if e.stage == "gamma* search"]
-    assert [e.count for e in tests] == list(range(1, opt.tests + 1))
+    assert [e.count for e in tests] == list(range(1, opt.bracket_tests + 1))
     assert tests[-1].status == f"gamma* in [{opt.gamma_lo:.6g}, {opt.gamma_hi:.6g}]"
     design = []
     synthesize(systems.load("he1"), 1.1 * opt.gamma_hi, bracket=opt, progress=design.append)
