@@ -32,10 +32,27 @@ from typing import Any
 
 import numpy as np
 
+from . import validation
 from .errors import InvalidGameError, InvalidOptionError, count_of
 from .linalg import EPS, readonly
+from .validation import describe, non_real_entry
 
-__all__ = ["LQGame", "as_matrix", "load_game", "parse_game", "save_game", "unfolded", "MAX_GAME_FILE_BYTES"]
+__all__ = [
+    "LQGame",
+    "as_matrix",
+    "load_game",
+    "parse_game",
+    "save_game",
+    "unfolded",
+    "MAX_GAME_FILE_BYTES",
+    "GAME_CONVENTION",
+    "game_policy",
+    "game_square",
+]
+
+#: the sign convention of every gain of a game: the paper's, a minus in front of each player's input
+#: (the documentation's conventions page has the table of lqgame's, python-control's and QuantEcon's)
+GAME_CONVENTION = "u1 = K x, u2 = L x, x+ = A x - B1 u1 - B2 u2"
 
 #: relative tolerance for the symmetry test: ``||M - M'||_F <= SYMMETRY_RTOL ||M||_F``
 SYMMETRY_RTOL = 1e-10
@@ -71,6 +88,11 @@ def as_matrix(name: str, value: Any) -> np.ndarray:
         }
         found = kinds.get(arr.dtype.kind, f"dtype {arr.dtype}")
         raise InvalidGameError(f"{name}: expected a 2-D array of real numbers; found {found}")
+    hidden = None if isinstance(value, np.ndarray) else non_real_entry(value)
+    if hidden is not None:  # numpy reads True in [[0.5, True]] as 1.0
+        raise InvalidGameError(
+            f"{name}: expected a 2-D array of real numbers; found {describe(hidden[1])} at index {hidden[0]}"
+        )
     if arr.ndim != 2:
         raise InvalidGameError(
             f"{name}: expected a 2-D array (a matrix; write a 1x1 matrix as [[x]]); "
@@ -384,6 +406,27 @@ class LQGame:
         if unknown:
             raise InvalidGameError(f"game: unknown key(s) {', '.join(unknown)}; expected {', '.join(known)}")
         return cls(**{k: data[k] for k in known if k in data})
+
+
+#: what a message calls each player's policy
+_POLICY_WORDS = {"K": "player 1's policy K", "L": "player 2's policy L"}
+
+
+def game_policy(game: LQGame, player: str, value: Any, name: str) -> np.ndarray:
+    """``value`` as a policy of ``player`` (``"K"``: ``(m1, n)``, ``"L"``: ``(m2, n)``) of ``game``.
+
+    How the kernels check their arguments: :class:`InvalidOptionError` naming ``name`` when ``game`` is
+    no :class:`LQGame`, or ``value`` not a finite real matrix of the player's shape.
+    """
+    validation.instance("game", game, LQGame, "an LQGame")
+    m = game.m1 if player == "K" else game.m2
+    return validation.real_matrix(name, value, (m, game.n), _POLICY_WORDS[player])
+
+
+def game_square(game: LQGame, value: Any, name: str, what: str) -> np.ndarray:
+    """``value`` as an ``(n, n)`` matrix of ``game`` (a value or state matrix; ``what`` names it)."""
+    validation.instance("game", game, LQGame, "an LQGame")
+    return validation.real_matrix(name, value, (game.n, game.n), what)
 
 
 def unfolded(game: LQGame, *, S1: Any = None, S2: Any = None, discount: float = 1.0) -> LQGame:

@@ -8,6 +8,7 @@ leader-follower loop (:class:`lqgame.loop.LeaderLoop`).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -21,7 +22,7 @@ from .loop import DEFAULT_MAX_ITER, MODEL_BASED, LoopOptions, loop_options
 from .monitor import ProgressCallback, counting, notify
 from .oracles import run
 from .policy import as_policy
-from .results import Iterate, Result
+from .results import Iterate, Result, start_kind
 from .starts import auto_start
 from .threads import blas_threads
 
@@ -54,7 +55,7 @@ def solve(
     progress: ProgressCallback | None = None,
     follower_tol: float | str | None = None,
     follower_max_iter: int = 10_000,
-    follower_step: str = "backtracking",
+    follower_step_rule: str = "backtracking",
 ) -> Result:
     """Run a leader-follower policy iteration to the game's saddle point.
 
@@ -132,7 +133,7 @@ def solve(
         The performance page of the documentation says what it saves.
     follower_max_iter : int
         Iteration cap of an iterative follower.
-    follower_step : {"backtracking", "theory"}
+    follower_step_rule : {"backtracking", "theory"}
         Step rule of the gradient follower.
 
     Returns
@@ -179,7 +180,7 @@ def solve(
         zeta=zeta,
         follower_tol=follower_tol,
         follower_max_iter=follower_max_iter,
-        follower_step=follower_step,
+        follower_step_rule=follower_step_rule,
     )
     callback = validation.callback("callback", callback)
     progress = validation.callback("progress", progress)
@@ -194,12 +195,13 @@ def _solve(game: LQGame, options: LoopOptions, init, check: bool, callback, prog
         notify(progress, "Assumption 1 report")
         report = assumption_report(game)
         report.require(options.leader)
-    if isinstance(init, str) and init == "auto":
+    kind = start_kind(init)
+    if kind == "auto":
         notify(progress, "init auto: an admissible start")
         init = auto_start(game, options.leader, report=report)
     L0 = _initial_policy(game, init, options.leader)
     observe = counting(progress, f"{options.leader}-leader iterations", options.max_iter, callback, _status)
-    return run(game, L0, options, report=report, callback=observe)
+    return dataclasses.replace(run(game, L0, options, report=report, callback=observe), init=kind)
 
 
 def _status(it: Iterate) -> str:

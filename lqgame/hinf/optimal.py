@@ -52,7 +52,7 @@ from ..errors import NotStabilizingError
 from ..monitor import ProgressCallback, notify
 from .level import PSD_RTOL, LevelTest, level_test
 from .output import OutputLevelTest, output_level_test
-from .plant import Plant, as_plant, closed_loop_norm, default_information, lqr_gain
+from .plant import HINF_CONVENTION, Plant, as_plant, closed_loop_norm, default_information, lqr_gain
 from .standing import INFORMATION, require_standing_assumptions
 
 __all__ = ["OptimalLevel", "optimal_level", "ATOL_RATIO", "DEFAULT_RTOL", "markov_lower_bound"]
@@ -90,9 +90,9 @@ class OptimalLevel:
     reason : str
     rtol, atol : float
         The tolerances used (``atol`` resolved from its default).
-    tests : int
+    bracket_tests : int
         Number of level tests (one GARE solve each; two for output feedback).
-    levels : tuple of (float, bool, str or None)
+    levels_tested : tuple of (float, bool, str or None)
         Every level tested, whether the test passed, and the failed condition.
     lqr_norm : float
         The certified upper bound of the norm the LQR controller achieves (the starting scale; for
@@ -111,16 +111,25 @@ class OptimalLevel:
     reason: str
     rtol: float
     atol: float
-    tests: int
-    levels: tuple[tuple[float, bool, str | None], ...]
+    bracket_tests: int
+    levels_tested: tuple[tuple[float, bool, str | None], ...]
     lqr_norm: float
     lower_bound: float
     information: str = "state"
+
+    #: the sign convention of the gains of the end tests (the conventions page)
+    convention = HINF_CONVENTION
 
     @property
     def bracket(self) -> tuple[float, float]:
         """``(gamma_lo, gamma_hi)``."""
         return (self.gamma_lo, self.gamma_hi)
+
+    def __repr__(self) -> str:
+        return (
+            f"OptimalLevel(gamma* in [{self.gamma_lo:.10g}, {self.gamma_hi:.10g}], {self.information}, "
+            f"{self.bracket_tests} level tests, converged={self.converged}; {self.convention})"
+        )
 
 
 def _complement(D: np.ndarray) -> np.ndarray:
@@ -361,6 +370,7 @@ def _result(s: _Search, rtol, atol, converged, reason, start: tuple[float, float
     return OptimalLevel(
         gamma_lo=0.0 if s.lo is None else s.lo.gamma, gamma_hi=s.hi.gamma, hi_test=s.hi, lo_test=s.lo,
         lo_reason=lo_reason, converged=converged, reason=reason, rtol=rtol,
-        atol=float("nan") if atol is None else atol, tests=len(s.levels), levels=tuple(s.levels),
+        atol=float("nan") if atol is None else atol,
+        bracket_tests=len(s.levels), levels_tested=tuple(s.levels),
         lqr_norm=n0, lower_bound=bound, information=information,
     )  # fmt: skip
