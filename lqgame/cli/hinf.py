@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..errors import InvalidGameError, InvalidOptionError, LQGameError
+from ..errors import AssumptionError, InvalidGameError, InvalidOptionError, LQGameError
 from ..monitor import Progress
 from .bundled import bundled_plant
 from .exits import EXIT_NOT_CONVERGED, EXIT_OK
@@ -178,15 +178,22 @@ def _information(plant, args: argparse.Namespace) -> tuple[str, str | None]:
     Output feedback when the plant has a measurement (``C2``, ``D21``), ``--state-feedback`` is not
     given and the output-feedback standing assumptions hold; a measured plant whose filter-side
     assumptions fail (as on most bundled systems) gets a state feedback, and the summary says why.
+    With ``--output-feedback`` either case is refused instead (``AssumptionError``, exit 3).
     """
     from ..hinf.standing import standing_assumptions
 
+    if args.output_feedback and not plant.measured:
+        raise AssumptionError("--output-feedback: the plant has no measurement (C2 and D21)")
     if not plant.measured or args.state_feedback:
         return "state", None
     failures = standing_assumptions(plant, information="output").failures
     if not failures:
         return "output", None
     name, reason = failures[0]
+    if args.output_feedback:
+        raise AssumptionError(
+            f"--output-feedback: the output-feedback standing assumption '{name}' fails ({reason})"
+        )
     return "state", (
         f"the plant has a measurement, but the output-feedback standing assumption '{name}' fails "
         f"({reason}): a state feedback is designed"

@@ -199,8 +199,8 @@ def _add_data_parsers(sub) -> None:
 
 
 def _add_hinf_parser(sub) -> None:
-    """``lqgame hinf SYSTEM.json [--gamma G | --rtol R] [--method M] [--tol] [--max-iter] [--state-feedback]
-    [--json]``."""
+    """``lqgame hinf SYSTEM.json [--gamma G | --rtol R] [--method M] [--tol] [--max-iter]
+    [--state-feedback | --output-feedback] [--json]``."""
     p = sub.add_parser(
         "hinf",
         help="discrete-time H-infinity synthesis: gamma* and a controller (state or output feedback)",
@@ -238,10 +238,17 @@ def _add_hinf_parser(sub) -> None:
         metavar="N",
         help="leader updates per level (leaders only); default 10000",
     )
-    p.add_argument(
+    pattern = p.add_mutually_exclusive_group()
+    pattern.add_argument(
         "--state-feedback",
         action="store_true",
         help="design a state feedback even when the file has C2 and D21 (they are then ignored)",
+    )
+    pattern.add_argument(
+        "--output-feedback",
+        action="store_true",
+        help="insist on output feedback: a plant without C2 and D21, or one whose output-feedback standing "
+        "assumptions fail, is refused (exit 3) instead of getting a state feedback",
     )
     _add_output_options(p)
 

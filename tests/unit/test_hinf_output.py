@@ -441,6 +441,16 @@ def test_cli_output_feedback_names_the_failing_assumption_and_state_feedback_sti
     assert code == 2 and "--method quasi-newton: the leaders design state feedback" in err
 
 
+def test_cli_output_feedback_insisted_on_is_refused_with_the_failing_assumption():
+    code, out, err = _run(["hinf", "-", "--output-feedback"], _file("he1"))
+    assert code == 3 and out == ""
+    assert "--output-feedback: the output-feedback standing assumption 'D21 full row rank' fails" in err
+    code, out, err = _run(["hinf", "-", "--output-feedback"], _file("ac3", measured=False))
+    assert code == 3 and "--output-feedback: the plant has no measurement (C2 and D21)" in err
+    code, _, err = _run(["hinf", "-", "--output-feedback", "--state-feedback"], _file("he4"))
+    assert code == 2 and "not allowed with argument" in err
+
+
 def test_cli_state_feedback_with_d11():
     code, out, err = _run(["hinf", "-", "--json"], _file("ac3", measured=False))
     assert code == 0, err
