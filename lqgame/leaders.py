@@ -35,6 +35,7 @@ from .errors import AssumptionError
 from .followers import BestResponse
 from .game import LQGame
 from .linalg import (
+    gamma,
     max_eig,
     min_eig,
     solve_positive,
@@ -50,6 +51,7 @@ __all__ = [
     "PLAYER_SCALE_FLOOR",
     "saddle_newton_step",
     "equilibrium_distance",
+    "distance_rounding",
     "LEADERS",
     "UPDATES",
     "LeaderState",
@@ -200,14 +202,45 @@ def equilibrium_distance(dK: np.ndarray, dL: np.ndarray, K_star: np.ndarray, L_s
     own gain as well, so that a large follower gain does not hide it, and a nearly zero ``L*`` (as with
     ``B2 = 0``) against a fraction of the pair's.
     """
-    step = float(np.hypot(np.linalg.norm(dK), np.linalg.norm(dL)))
+    return _relative_step(float(np.linalg.norm(dK)), float(np.linalg.norm(dL)), K_star, L_star)
+
+
+def _relative_step(dK: float, dL: float, K_star: np.ndarray, L_star: np.ndarray) -> float:
+    """:func:`equilibrium_distance` from the norms ``dK = ||dK||_F``, ``dL = ||dL||_F`` of a step."""
     pair = float(np.hypot(np.linalg.norm(K_star), np.linalg.norm(L_star)))
     own = max(float(np.linalg.norm(L_star)), PLAYER_SCALE_FLOOR * pair)
 
     def ratio(a: float, b: float) -> float:
         return a / b if b > 0 else (0.0 if a == 0 else np.inf)
 
-    return max(ratio(step, pair), ratio(float(np.linalg.norm(dL)), own))
+    return max(ratio(float(np.hypot(dK, dL)), pair), ratio(dL, own))
+
+
+def distance_rounding(state: LeaderState, K_star: np.ndarray, L_star: np.ndarray) -> float:
+    """The rounding of :func:`equilibrium_distance` at ``state``: the distance it cannot resolve.
+
+    The Newton step solves with ``U = R1 K - B1'X A_cl`` and ``V = -R2 L - B2'X A_cl``, and ``A_cl`` is
+    formed as ``A - B1 K - B2 L``: the products sum terms of sizes ``|R1||K| + |B1'||X| A_t`` and
+    ``|R2||L| + |B2'||X| A_t`` with ``A_t = |A| + |B1||K| + |B2||L|``, which ``A_cl`` can cancel far below
+    (``A = diag(1e5, 0.5)``: gains of ``2e5`` leave ``A_cl`` of ``0.2``), so ``U`` and ``V`` err by
+    ``gamma_{n+m+2}`` times those (``rho_U``, ``rho_V``, Frobenius norms). Through the step's solves
+    (:func:`saddle_newton_step`), ``||dL||`` errs by ``(rho_V + ||T|| rho_U / e) / o`` and ``||dK||`` by
+    ``(rho_U + ||T|| err_dL) / e``, ``e`` and ``o`` the smallest eigenvalue magnitudes of ``E`` and ``O``;
+    the result is those errors as :func:`equilibrium_distance` measures a step (``inf`` where ``E`` or
+    ``O`` is singular).
+    """
+    g, K, L, X = state.game, state.K, state.L, np.abs(state.X)
+    A_t = np.abs(g.A) + np.abs(g.B1) @ np.abs(K) + np.abs(g.B2) @ np.abs(L)
+    k = g.n + g.m1 + g.m2 + 2
+    rho_U = gamma(k) * float(np.linalg.norm(np.abs(g.R1) @ np.abs(K) + np.abs(g.B1.T) @ X @ A_t))
+    rho_V = gamma(k) * float(np.linalg.norm(np.abs(g.R2) @ np.abs(L) + np.abs(g.B2.T) @ X @ A_t))
+    e = float(np.min(np.abs(np.linalg.eigvalsh(state.E)))) if state.E.size else np.inf
+    o = min(abs(state.O_min), abs(state.O_max))
+    if not (e > 0 and o > 0):
+        return np.inf
+    T = float(np.linalg.norm(state.T, 2)) if state.T.size else 0.0
+    err_L = (rho_V + T * rho_U / e) / o
+    return _relative_step((rho_U + T * err_L) / e, err_L, K_star, L_star)
 
 
 # ----------------------------------------------------------------- the rules

@@ -284,8 +284,9 @@ class Oracle(Protocol):
     def rule_stop(self, point: Any, j: int) -> str | None:
         """Why the run stops at the update's own stationary point (not the equilibrium), or None."""
 
-    def floor(self, point: Any) -> tuple[np.ndarray, float, float] | None:
-        """``(leader policy, value, the value's rounding)`` for the floor test, or None (no floor test)."""
+    def floor(self, point: Any) -> tuple | None:
+        """``(leader policy, value, the value's rounding[, its rounding from the terms its computation sums,
+        a callable])`` for the floor test (:meth:`lqgame.progress.FloorDetector.update`), or None."""
 
     def default_step(self, point: Any) -> float:
         """The update's default step at ``point``."""

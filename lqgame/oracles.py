@@ -30,7 +30,7 @@ from .errors import AssumptionError, NotStabilizingError, Option
 from .followers import respond
 from .frame import Frame
 from .game import LQGame
-from .leaders import DISTANCE_WORDS, LEADER_UPDATES, LeaderState, equilibrium_distance
+from .leaders import DISTANCE_WORDS, LEADER_UPDATES, LeaderState, distance_rounding, equilibrium_distance
 from .linalg import readonly, trace_rounding
 from .loop import ADAPTIVE_MAX, ADAPTIVE_RATIO, LeaderLoop, LoopOptions, StopRun, make_result
 from .results import Iterate, Result
@@ -202,8 +202,16 @@ class ExactOracle:
             return None
         return self.rule.stationary(state, self.options.step, self.options.tol)
 
-    def floor(self, state: LeaderState) -> tuple[np.ndarray, float, float]:
-        return state.L, state.value, trace_rounding(state.X, self.work.Sigma)
+    def floor(self, state: LeaderState) -> tuple[np.ndarray, float, float, Callable[[], float]]:
+        return state.L, state.value, trace_rounding(state.X, self.work.Sigma), lambda: self._rounding(state)
+
+    def _rounding(self, state: LeaderState) -> float:
+        """:func:`lqgame.leaders.distance_rounding` at ``state``, against the user's pair."""
+        step = state.saddle_step()
+        if step is None:
+            return np.inf
+        K_star = self.frame.out(self.frame.follower, state.K + step[0])
+        return distance_rounding(state, K_star, self.frame.leader_out(state.L + step[1]))
 
     def default_step(self, state: LeaderState) -> float:
         return self.rule.default_step(state)

@@ -26,6 +26,7 @@ decides convergence: a run it stops reports ``converged=False`` and the floor it
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 
 import numpy as np
 
@@ -64,11 +65,23 @@ class FloorDetector:
         self.steps: deque = deque(maxlen=window)
         self.value_moves: deque = deque(maxlen=window)  # |f_i - f_{i-1}| / (its rounding allowance)
         self.value: float | None = None
+        self.residual_rounding: float | None = None  # the bound a stop at it needed
 
-    def update(self, residual: float, policy: np.ndarray, value: float, rounding: float) -> bool:
+    def update(
+        self,
+        residual: float,
+        policy: np.ndarray,
+        value: float,
+        rounding: float,
+        residual_rounding: Callable[[], float] | None = None,
+    ) -> bool:
         """Record one iterate; True when the residual has reached its rounding floor.
 
         ``rounding`` is what rounding can change in ``value`` (e.g. ``trace_rounding(X, Sigma)``).
+        ``residual_rounding``, when given, bounds what rounding can change in the residual itself (e.g.
+        :func:`lqgame.leaders.distance_rounding`): where the value moves by more than ``rounding`` allows
+        but every residual of the window is within that bound, the second observation holds too (the
+        residual is all rounding, whatever the value does). It is asked for only then.
         """
         self.count += 1
         if self.policies:
@@ -83,17 +96,32 @@ class FloorDetector:
         r = sorted_halves(self.residuals)
         if r[1] < PROGRESS * r[0]:
             return False
-        if max(self.value_moves) > VALUE_ROUNDING:
-            return False
         drift = float(np.linalg.norm(self.policies[-1] - self.policies[0]))
-        return drift <= DRIFT * sum(self.steps)
+        if drift > DRIFT * sum(self.steps):
+            return False
+        if max(self.value_moves) <= VALUE_ROUNDING:
+            return True
+        return residual_rounding is not None and self._within(residual_rounding())
+
+    def _within(self, rounding: float) -> bool:
+        """Every residual of the window at most ``rounding`` (recorded for :meth:`reason`)."""
+        if not max(self.residuals) <= rounding:
+            return False
+        self.residual_rounding = rounding
+        return True
 
     def reason(self, what: str, tol: float) -> str:
         """The words of a stop at the floor: ``what`` names the quantity."""
+        terms = (
+            ""
+            if self.residual_rounding is None
+            else f": every one of them within its rounding {self.residual_rounding:.2g}, from the terms "
+            f"its products sum"
+        )
         return (
             f"{what} stopped decreasing at {self.best:.3g} > tol {tol:.3g}: no progress in the last "
-            f"{self.window} iterations while the policy only jittered (the rounding floor of this problem; "
-            f"a tolerance above it can be met)"
+            f"{self.window} iterations while the policy only jittered (the rounding floor of this "
+            f"problem{terms}; a tolerance above it can be met)"
         )
 
 

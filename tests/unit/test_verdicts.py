@@ -167,3 +167,56 @@ def test_certificate_and_report_agree():
     rep = assumption_report(game)
     facts = curvature_conditions(game, rep.gare.X, rep.gare.K, rep.gare.L)
     assert facts["point"] == rep.point and facts["a1_verdict"] == rep.a1_verdict
+
+
+def test_the_scaled_game_stops_at_the_distance_floor():
+    """At ``a = 1e5`` the gains (``2e5``) cancel in ``A_cl`` to ``0.2``: the distance's products sum terms
+    whose rounding exceeds the default tol, and the run stops there, naming the floor, instead of running
+    to max_iter (with or without the report)."""
+    game = scaled_game(1e5)
+    for check in (True, False):
+        result = solve(game, check=check, max_iter=200)
+        assert not result.converged and result.iterations < 50, result.reason
+        assert "rounding floor" in result.reason and "within its rounding" in result.reason
+        distances = [it.residual for it in result.history[-10:]]
+        floor = float(result.reason.split("within its rounding ")[1].split(",")[0])
+        assert min(distances) > 1e-10 and max(distances) <= floor
+    X_star = assumption_report(game).gare.X
+    assert np.linalg.norm(result.X - X_star) <= 1e-8 * np.linalg.norm(X_star)
+
+
+def test_the_distance_rounding_is_small_where_nothing_cancels():
+    """:func:`lqgame.leaders.distance_rounding` on a well-scaled game is a few hundred eps, below the default
+    tol; at ``a = 1e5`` it is far above it."""
+    from lqgame.followers import respond
+    from lqgame.leaders import LeaderState, distance_rounding
+
+    def rounding_at_solution(a):
+        game = scaled_game(a)
+        star = assumption_report(game).gare
+        work = game.folded()
+        state = LeaderState(work, star.L, respond(work, star.L))
+        return distance_rounding(state, star.K, star.L)
+
+    assert rounding_at_solution(2.0) < 1e-12
+    assert rounding_at_solution(1e5) > 1e-7
+
+
+def test_floor_detector_takes_the_residuals_own_rounding():
+    """A value that moves beyond its eps allowance is no floor, unless every residual of the window is
+    within the residual's own rounding (asked for only then)."""
+    from lqgame.progress import FloorDetector
+
+    rng = np.random.default_rng(3)
+    n = 25
+    flat = [1e-6 * (1 + 5 * rng.random()) for _ in range(n)]
+    jitter = [1e-1 * rng.standard_normal((1, 2)) for _ in range(n)]
+    moving = [4.6e10 + rng.standard_normal() for _ in range(n)]
+
+    def feed(bound):
+        d = FloorDetector()
+        return any(d.update(r, P, v, 1e-4, lambda: bound) for r, P, v in zip(flat, jitter, moving))
+
+    assert feed(1e-4) and not feed(1e-7)
+    d = FloorDetector()
+    assert not any(d.update(r, P, v, 1e-4) for r, P, v in zip(flat, jitter, moving))
