@@ -48,6 +48,7 @@ __all__ = [
     "AssumptionReport",
     "assumption_report",
     "curvature_conditions",
+    "CurvatureRounding",
     "START_RTOL",
     "side_gap",
     "side_tolerance",
@@ -243,7 +244,7 @@ def _curvature(base: np.ndarray, E: np.ndarray, T: np.ndarray, scale: float) -> 
     return _rel_min_eig(symmetrize(base + S), scale + symmetric_norm2(S))
 
 
-class _Rounding:
+class CurvatureRounding:
     """The rounding of the curvatures of Assumption 1 computed from a computed ``X*`` (folded game).
 
     Each curvature is ``C = +-N'GN`` for ``G = R + B'X*B`` (``B = [B1 B2]``, ``R = blkdiag(R1, -R2)``) and
@@ -292,7 +293,7 @@ def _block(top: np.ndarray, bottom: np.ndarray) -> np.ndarray:
     return np.vstack([top, bottom])
 
 
-def _margins(r: _Rounding, m1: int, m2: int, E1, E2, T) -> dict:
+def _margins(r: CurvatureRounding, m1: int, m2: int, E1, E2, T) -> dict:
     """The four curvatures of Assumption 1 as :class:`lqgame.linalg.Margin` (None where undefined)."""
     out = {
         "E1": r.margin(E1, _block(np.eye(m1), np.zeros((m2, m1)))),
@@ -409,7 +410,7 @@ def curvature_conditions(game: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarr
     s2 = symmetric_norm2(f.R2) + symmetric_norm2(B2XB2)
     E1_min, e1 = _rel_min_eig(E1, s1)
     E2_min, e2 = _rel_min_eig(E2, s2)
-    m = _margins(_Rounding(game, X, K, L), f.m1, f.m2, E1, E2, T)
+    m = _margins(CurvatureRounding(game, X, K, L), f.m1, f.m2, E1, E2, T)
     O_min, o = _curvature(E2, E1, T, s2) if m["O"] is not None else (None, -np.inf)
     OK_min, ok = _curvature(E1, E2, T.T, s1) if m["OK"] is not None else (None, -np.inf)
     v1, a1_margin, a1_rounding = _condition(m["E1"], m["O"], e1, o, s1, _scale(O_min, o))

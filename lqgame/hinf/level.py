@@ -44,9 +44,17 @@ when ``E2 > 0``, ``E1 > 0`` implies ``O^K >= E1 > 0``, and conversely ``X >= 0``
 ``E1 >= R1 > 0``; so for ``X >= 0`` "``E2 > 0`` and ``E1 > 0``" is (a2). When ``E1`` is not
 safely positive (possible only for an ``X`` that is indefinite within ``tol``), the report's
 measure of ``O^K`` decides. Each margin is an eigenvalue relative to the size of the terms its
-matrix sums (``||R2||`` counts ``gamma^2`` and ``||D11||^2`` separately) and must exceed
-:data:`MARGIN_RTOL`. (a1) is measured the same way, ``O^L`` relative to
-``||R2|| + ||B2'XB2|| + ||B2'XB1 E1^{-1} B1'XB2||``.
+matrix sums (``||R2||`` counts ``gamma^2`` and ``||D11||^2`` separately). (a1) is measured the same way,
+``O^L`` relative to ``||R2|| + ||B2'XB2|| + ||B2'XB1 E1^{-1} B1'XB2||``.
+
+*Verdicts.* Every condition is a :class:`lqgame.linalg.Margin` judged against the rounding of its own
+computation: the curvatures against ``gamma_{n+m+2}`` times the terms they are formed from
+(:class:`_Curvatures`), ``X >= 0`` against the eigenvalue's rounding beyond the tolerance ``tol`` plus
+``X``'s rounding (:func:`_psd_floor`: a singular ``X >= 0``, generic where modes are unobservable, has no
+sign to resolve, so the tolerance defines the condition), the closed loops' ``1 - rho`` against their
+eigenvalues' first-order perturbation (:func:`spectral_margin`). A test holds when every condition
+holds, fails when one certainly fails, and is otherwise "not resolved at this scale"
+(:attr:`LevelTest.verdict`, with the deciding margin's rounding).
 
 *A level below ``||D11||``.* The games need ``R2`` positive definite (``gamma > ||D11||`` for state
 feedback, ``gamma > ||Pi D11||`` for full information, :mod:`lqgame.hinf.plant`); below, no
@@ -58,20 +66,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..assumption import START_RTOL
-from ..errors import AssumptionError, InvalidOptionError
+from ..errors import AssumptionError, InvalidOptionError, NotStabilizingError, UnresolvedError
 from ..game import LQGame
-from ..linalg import EPS, min_eig, symmetrize
+from ..linalg import EPS, FAILS, HOLDS, UNRESOLVED, Margin, min_eig, symmetrize
+from ..linalg import gamma as gamma_k
 from ..riccati import solve_gare
+from .norm import hinf_norm
 from .plant import Plant, check_level
 
 __all__ = ["LevelTest", "level_test", "hinf_gains", "PSD_RTOL", "CONDITIONS", "FULL_INFORMATION_CONDITIONS"]
 
-#: a margin of the level test counts as positive when it exceeds this fraction of its terms' sizes (the level
-#: searches bracket ``gamma*`` by it; unlike :func:`lqgame.assumption_report`, not yet judged against the
-#: rounding of its own computation)
-MARGIN_RTOL = 1e-10
 #: default ``tol`` of ``lambda_min(X) >= -tol ||X||``: the tolerance of lqgame's p.s.d.-order tests
 PSD_RTOL = START_RTOL
 #: the conditions of the state-feedback test in the order they are decided; ``LevelTest.failed`` is one
@@ -88,9 +95,11 @@ class LevelTest:
     ----------
     gamma : float
     passes : bool
+        Every condition holds beyond the rounding of its computation (``verdict == "holds"``).
     failed : str or None
-        The first condition of :data:`CONDITIONS` (state feedback) or
-        :data:`FULL_INFORMATION_CONDITIONS` that fails: ``"gare"`` (no stabilizing GARE solution),
+        The condition of :data:`CONDITIONS` (state feedback) or
+        :data:`FULL_INFORMATION_CONDITIONS` that decides a test that does not pass (``verdict``):
+        ``"gare"`` (no stabilizing GARE solution),
         ``"a2"`` / ``"a1"``, ``"psd"`` (``X`` indefinite beyond ``tol``), ``"closed-loop"``
         (``A - Bu K + Bw L`` not Schur), ``"controller"`` (``A - Bu K`` not Schur); None when it passes.
     reason : str
@@ -115,6 +124,12 @@ class LevelTest:
         Spectral radii of ``A - Bu K`` and ``A - Bu K + Bw L``.
     gare_residual : float or None
         The GARE's relative residual at ``X``.
+    verdict : str
+        ``"holds"`` (``passes``), ``"fails"`` (a condition certainly fails: ``failed`` names the first such)
+        or ``"not resolved at this scale"`` (none certainly fails, and ``failed`` has its margin within
+        the rounding of its computation): :class:`lqgame.linalg.Margin`.
+    rounding : float or None
+        The rounding of the deciding margin (relative, as the margin in ``reason``); None when it passes.
     """
 
     gamma: float
@@ -138,6 +153,8 @@ class LevelTest:
     rho_controller: float | None = None
     rho_closed_loop: float | None = None
     gare_residual: float | None = None
+    verdict: str = FAILS
+    rounding: float | None = None
 
     @property
     def K_game(self) -> np.ndarray | None:
@@ -163,85 +180,176 @@ def _norm(M: np.ndarray) -> float:
     return float(np.linalg.norm(M, 2)) if M.size else 0.0
 
 
-def _curvatures(game: LQGame, X: np.ndarray, r1: float, r2: float) -> dict:
-    """``E1``, ``E2`` at ``X`` and the pieces of ``O^K``, ``O^L`` (``r1``, ``r2``: sizes of the terms)."""
-    B1X, B2X = game.B1.T @ X, game.B2.T @ X
-    BXB1, BXB2, T = B1X @ game.B1, B2X @ game.B2, B2X @ game.B1
-    E1, E2 = game.R1 + BXB1, game.R2 - BXB2
-    out = dict(zip(("E1_min", "E1_margin"), _relative_min_eig(E1, r1 + _norm(BXB1))))
-    out.update(zip(("E2_min", "E2_margin"), _relative_min_eig(E2, r2 + _norm(BXB2))))
-    return {"values": out, "E1": E1, "E2": E2, "T": T, "s1": r1 + _norm(BXB1), "s2": r2 + _norm(BXB2)}
+class _Curvatures:
+    """``E1``, ``E2`` and the Schur complements ``O^K``, ``O^L`` at ``X``, each as a relative
+    :class:`~lqgame.linalg.Margin` (module notes).
+
+    A curvature ``C = +-N'(R + B'XB)N`` (``N`` a block column, ``B = [B1 B2]``, ``R = blkdiag(R1, -R2)``) is
+    formed from terms of size ``|| |N|' (|R| + |B'||X||B|) |N| ||`` (``|R|`` counted as
+    ``blkdiag(r1 I, r2 I)``, the sizes of the terms ``R1`` and ``R2`` sum), which forming it and its
+    eigenvalue solve move by ``gamma_{n+m+2}`` of themselves: that, over the margin's scale, is the
+    margin's rounding. ``X``'s own error is the GARE solve's to certify (:func:`lqgame.solve_gare`); the
+    first-order model that carries it into the margins (:class:`lqgame.assumption.CurvatureRounding`)
+    bounds it by the closed loop's Stein operator, which near ``gamma*`` grows past every margin.
+    """
+
+    def __init__(self, game: LQGame, X: np.ndarray, r1: float, r2: float):
+        self.game = game
+        B1X, B2X = game.B1.T @ X, game.B2.T @ X
+        BXB1, BXB2, self.T = B1X @ game.B1, B2X @ game.B2, B2X @ game.B1
+        self.E1, self.E2 = game.R1 + BXB1, game.R2 - BXB2
+        self.s1, self.s2 = r1 + _norm(BXB1), r2 + _norm(BXB2)
+        B = np.hstack([game.B1, game.B2])
+        self.terms = np.abs(B.T) @ np.abs(X) @ np.abs(B)
+        self.terms[np.diag_indices(game.m1)] += r1
+        self.terms[game.m1 :, game.m1 :][np.diag_indices(game.m2)] += r2
+        self.k = game.n + B.shape[1] + 2
+
+    def margin(self, C: np.ndarray, scale: float, N: np.ndarray) -> tuple[float, Margin]:
+        """``(lambda_min(C), its relative Margin)`` on ``scale``."""
+        lam, rel = _relative_min_eig(C, scale)
+        rounding = gamma_k(self.k) * _norm(np.abs(N.T) @ self.terms @ np.abs(N))
+        return lam, Margin(rel, rounding / max(scale, np.finfo(float).tiny))
+
+    def _column(self, top: np.ndarray, bottom: np.ndarray) -> np.ndarray:
+        return np.vstack([top, bottom])
+
+    def E(self, which: int) -> tuple[float, Margin]:
+        m1, m2 = self.game.m1, self.game.m2
+        if which == 1:
+            return self.margin(self.E1, self.s1, self._column(np.eye(m1), np.zeros((m2, m1))))
+        return self.margin(self.E2, self.s2, self._column(np.zeros((m1, m2)), np.eye(m2)))
+
+    def schur(self, which: str) -> tuple[float, Margin]:
+        """``O^K = E1 + T'E2^{-1}T`` (``"K"``) or ``O^L = E2 + T E1^{-1}T'`` (``"L"``)."""
+        if which == "K":
+            Z = np.linalg.solve(symmetrize(self.E2), self.T)
+            base, S, scale, N = self.E1, self.T.T @ Z, self.s1, self._column(np.eye(self.game.m1), Z)
+        else:
+            Z = np.linalg.solve(symmetrize(self.E1), self.T.T)
+            base, S, scale, N = self.E2, self.T @ Z, self.s2, self._column(Z, np.eye(self.game.m2))
+        return self.margin(base + S, scale + _norm(S), N)
 
 
-def _a2_margins(game: LQGame, X: np.ndarray, r1: float, r2: float) -> dict:
-    """(a2) at ``X``: ``E1``, ``E2`` and ``O^K``, smallest eigenvalues and relative margins (module notes)."""
-    c = _curvatures(game, X, r1, r2)
-    out = c["values"]
-    out["OK_min"] = out["OK_margin"] = None
-    if out["E2_margin"] > MARGIN_RTOL:
-        S = c["T"].T @ np.linalg.solve(symmetrize(c["E2"]), c["T"])
-        out.update(zip(("OK_min", "OK_margin"), _relative_min_eig(c["E1"] + S, c["s1"] + _norm(S))))
-    return out
-
-
-def _a1_margins(game: LQGame, X: np.ndarray, r1: float, r2: float) -> dict:
-    """(a1) at ``X``: ``E1``, ``E2`` and ``O^L = E2 + T E1^{-1} T'``, smallest eigenvalues and margins."""
-    c = _curvatures(game, X, r1, r2)
-    out = c["values"]
-    out["OL_min"] = out["OL_margin"] = None
-    if out["E1_margin"] > MARGIN_RTOL:
-        S = c["T"] @ np.linalg.solve(symmetrize(c["E1"]), c["T"].T)
-        out.update(zip(("OL_min", "OL_margin"), _relative_min_eig(c["E2"] + S, c["s2"] + _norm(S))))
-    return out
+def _curvature_fields(c: _Curvatures, information: str) -> tuple[dict, dict]:
+    """The curvature fields of :class:`LevelTest` and their margins (``E1``, ``E2``, ``OK`` / ``OL``)."""
+    out, margins = {}, {}
+    for name, which in (("E1", 1), ("E2", 2)):
+        out[f"{name}_min"], margins[name] = c.E(which)
+        out[f"{name}_margin"] = margins[name].value
+    key, first = ("OK", "E2") if information == "state" else ("OL", "E1")
+    out[f"{key}_min"] = out[f"{key}_margin"] = None
+    if margins[first].verdict == HOLDS:
+        out[f"{key}_min"], margins[key] = c.schur(key[1])
+        out[f"{key}_margin"] = margins[key].value
+    return out, margins
 
 
 def _e2_name(plant: Plant) -> str:
     return "gamma^2 I - D11'D11 - Bw'XBw" if plant.D11.any() else "gamma^2 I - Bw'XBw"
 
 
-def _a2_failure(m: dict, e2: str) -> str | None:
-    ok_side = m["E1_margin"] > MARGIN_RTOL or (m["OK_margin"] is not None and m["OK_margin"] > MARGIN_RTOL)
-    if not m["E2_margin"] > MARGIN_RTOL:
-        return (
-            f"(a2) fails: {e2} is not positive definite (smallest eigenvalue {m['E2_min']:.6g}, "
-            f"relative {m['E2_margin']:.3g})"
-        )
-    if not ok_side:
-        return (
-            f"(a2) fails: O^K is not positive definite (smallest eigenvalue {m['OK_min']:.6g}; "
-            f"R1 + B1'XB1 has {m['E1_min']:.6g})"
-        )
-    return None
+def _words(verdict: str) -> str:
+    return "fails" if verdict == FAILS else "is not resolved at this scale"
 
 
-def _a1_failure(m: dict) -> str | None:
-    if not m["E1_margin"] > MARGIN_RTOL:
-        return (
-            f"(a1) fails: D12'D12 + Bu'XBu is not positive definite (smallest eigenvalue {m['E1_min']:.6g})"
-        )
-    if not m["OL_margin"] > MARGIN_RTOL:
-        return (
-            f"(a1) fails: O^L = -nabla is not positive definite (smallest eigenvalue {m['OL_min']:.6g}, "
-            f"relative {m['OL_margin']:.3g}): the disturbance gains from w once the control has seen it"
-        )
-    return None
+def _not_positive(
+    cond: str, margin: Margin, what: str, lam: float, tail: str = ""
+) -> tuple[str, Margin, str]:
+    """The verdict of a curvature ``what`` that does not hold, with its words."""
+    return (
+        margin.verdict,
+        margin,
+        (
+            f"({cond}) {_words(margin.verdict)}: {what} is not positive definite (smallest eigenvalue "
+            f"{lam:.6g}, "
+            f"relative {margin.value:.3g}, its rounding {margin.rounding:.2g}){tail}"
+        ),
+    )
 
 
-def _first_failure(m: dict, tol: float, information: str, e2: str) -> tuple[str | None, str]:
-    """The first condition that fails on the measured quantities ``m``, and why (``e2`` names ``E2``)."""
-    curvature = _a2_failure(m, e2) if information == "state" else _a1_failure(m)
-    if curvature is not None:
-        return ("a2" if information == "state" else "a1"), curvature
-    if not m["psd_margin"] >= -(tol + m["psd_floor"]):
-        floor = f" + {m['psd_floor']:.2g} (rounding)" if m["psd_floor"] > 0.01 * tol else ""
-        return "psd", f"X is indefinite: lambda_min(X)/||X|| = {m['psd_margin']:.3g} < -{tol:g}{floor}"
-    if not m["rho_closed_loop"] < 1.0:
-        return "closed-loop", f"A - Bu K + Bw L is not Schur (spectral radius {m['rho_closed_loop']:.9g})"
-    if information == "state" and not m["rho_controller"] < 1.0:
-        return "controller", (
-            f"the controller alone does not stabilize the plant: A - Bu K has spectral radius "
-            f"{m['rho_controller']:.9g}"
-        )
+def _a2_verdict(m: dict, g: dict, e2: str) -> tuple[str, Margin, str]:
+    """(a2): ``E2 > 0`` and (``E1 > 0`` or ``O^K > 0``); ``(verdict, deciding margin, words if not held)``."""
+    if g["E2"].verdict != HOLDS:
+        return _not_positive("a2", g["E2"], e2, m["E2_min"])
+    side = g["E1"] if g["E1"].verdict == HOLDS or "OK" not in g else g["OK"]
+    if g["E1"].verdict == HOLDS or side.verdict == HOLDS:
+        return HOLDS, g["E2"], ""
+    lam = m["OK_min"] if side is g.get("OK") else m["E1_min"]
+    return _not_positive("a2", side, "O^K", lam, f"; R1 + B1'XB1 has {m['E1_min']:.6g}")
+
+
+def _a1_verdict(m: dict, g: dict) -> tuple[str, Margin, str]:
+    """(a1): ``E1 > 0`` and ``O^L > 0``."""
+    if g["E1"].verdict != HOLDS:
+        return _not_positive("a1", g["E1"], "D12'D12 + Bu'XBu", m["E1_min"])
+    if g["OL"].verdict != HOLDS:
+        tail = ": the disturbance gains from w once the control has seen it"
+        return _not_positive("a1", g["OL"], "O^L = -nabla", m["OL_min"], tail)
+    return HOLDS, g["OL"], ""
+
+
+def _psd_verdict(m: dict, tol: float) -> tuple[str, Margin, str]:
+    """``lambda_min(X) >= -(tol + psd_floor) ||X||`` against its eigenvalue's rounding (module notes)."""
+    psd = Margin(m["psd_margin"] + tol + m["psd_floor"], gamma_k(m["n"]))
+    if psd.verdict == HOLDS:
+        return HOLDS, psd, ""
+    floor = f" + {m['psd_floor']:.2g} (rounding of X)" if m["psd_floor"] > 0.01 * tol else ""
+    return (
+        psd.verdict,
+        psd,
+        (
+            f"X is indefinite: lambda_min(X)/||X|| = {m['psd_margin']:.3g} < -{tol:g}{floor}"
+            if psd.verdict == FAILS
+            else f"whether X >= 0 is not resolved at this scale: lambda_min(X)/||X|| = {m['psd_margin']:.3g} "
+            f"is within {psd.rounding:.2g} of -{tol:g}{floor}"
+        ),
+    )
+
+
+def _schur_verdict(rho: float, margin: Margin, name: str, what: str) -> tuple[str, Margin, str]:
+    """A closed loop of spectral radius ``rho`` is Schur, by ``margin`` (:func:`spectral_margin`)."""
+    if margin.verdict == HOLDS:
+        return HOLDS, margin, ""
+    if margin.verdict == FAILS:
+        return FAILS, margin, f"{what} (spectral radius {rho:.9g})"
+    return (
+        UNRESOLVED,
+        margin,
+        (
+            f"whether {name} is Schur is not resolved at this scale: spectral radius {rho:.9g}, margin "
+            f"{margin.value:.3g} within its rounding {margin.rounding:.2g}"
+        ),
+    )
+
+
+def _decide(
+    m: dict, g: dict, tol: float, information: str, e2: str
+) -> tuple[str, str | None, Margin | None, str]:
+    """``(verdict, the deciding condition, its margin, reason)``: the first condition that certainly fails
+    decides ``"fails"``; else the first unresolved one ``"not resolved at this scale"``; else ``"holds"``."""
+    checks = [
+        ("a2", _a2_verdict(m, g, e2)) if information == "state" else ("a1", _a1_verdict(m, g)),
+        ("psd", _psd_verdict(m, tol)),
+        (
+            "closed-loop",
+            _schur_verdict(
+                m["rho_closed_loop"], g["closed-loop"], "A - Bu K + Bw L", "A - Bu K + Bw L is not Schur"
+            ),
+        ),
+    ]
+    if information == "state":
+        checks.append(("controller", _schur_verdict(m["rho_controller"], g["controller"], "A - Bu K", (
+            "the controller alone does not stabilize the plant: A - Bu K has"
+        ))))  # fmt: skip
+    for verdict in (FAILS, UNRESOLVED):
+        for name, (v, margin, reason) in checks:
+            if v == verdict:
+                return verdict, name, margin, reason
+    return HOLDS, None, None, _passes(m, information, e2)
+
+
+def _passes(m: dict, information: str, e2: str) -> str:
     if information == "state":
         side, loop = (
             f"{e2} > 0 (relative margin {m['E2_margin']:.3g})",
@@ -252,7 +360,45 @@ def _first_failure(m: dict, tol: float, information: str, e2: str) -> tuple[str 
             f"O^L > 0 (relative margin {m['OL_margin']:.3g})",
             (f"rho(A - Bu K + Bw L) = {m['rho_closed_loop']:.6g}"),
         )
-    return None, f"passes: {side}, X >= 0 (lambda_min(X)/||X|| = {m['psd_margin']:.3g}), {loop}"
+    return f"passes: {side}, X >= 0 (lambda_min(X)/||X|| = {m['psd_margin']:.3g}), {loop}"
+
+
+def spectral_margin(A_cl: np.ndarray, terms: float) -> tuple[float, Margin]:
+    """``(rho(A_cl), Margin)``: whether ``A_cl`` is Schur, against the rounding of its spectrum.
+
+    ``A_cl`` is formed from terms of size ``terms``, so it and its eigenvalue solve carry an error ``E`` of
+    norm at most ``delta = gamma_n terms``. To first order ``E`` moves a simple eigenvalue ``lambda_i`` by at
+    most ``kappa_i delta``, ``kappa_i = ||y_i|| ||x_i|| / |y_i' x_i|`` (left and right eigenvectors): where
+    every disc ``|lambda_i| + kappa_i delta`` lies inside the circle the margin is ``1 - rho`` with rounding
+    ``max_i (|lambda_i| + kappa_i delta) - rho``, and where every unstable ``lambda_i`` keeps
+    ``|lambda_i| - kappa_i delta > 1`` it certainly fails. Otherwise (near-defective eigenvalues, whose
+    first-order bound means nothing) the margin is the stability radius ``r = 1 / ||(zI - A_cl)^{-1}||_inf``,
+    the norm of the smallest complex ``E`` that puts an eigenvalue on the circle (a certified lower bound,
+    :func:`lqgame.hinf.norm.hinf_norm`), against ``delta``.
+    """
+    if not A_cl.size:
+        return 0.0, Margin(1.0, 0.0)
+    w, vl, vr = sla.eig(A_cl, left=True, right=True)
+    with np.errstate(all="ignore"):
+        kappa = (
+            np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(np.sum(vl.conj() * vr, axis=0))
+        )
+    kappa = np.nan_to_num(kappa, nan=np.inf)
+    delta = gamma_k(A_cl.shape[0]) * terms
+    modulus = np.abs(w)
+    rho = float(np.max(modulus))
+    reach = float(np.max(modulus + kappa * delta))
+    if reach < 1.0:
+        return rho, Margin(1.0 - rho, reach - rho)
+    if rho >= 1.0:
+        low = float(np.max(modulus - kappa * delta))
+        return rho, Margin(1.0 - rho, rho - low if low > 1.0 else abs(1.0 - rho))
+    n = A_cl.shape[0]
+    try:
+        radius = 1.0 / hinf_norm(A_cl, np.eye(n), np.eye(n)).upper
+    except (AssumptionError, NotStabilizingError, np.linalg.LinAlgError):
+        radius = 0.0
+    return rho, Margin(radius, delta)
 
 
 def _level_game(plant: Plant, gamma: float, information: str) -> tuple[LQGame | None, dict, float, float]:
@@ -268,14 +414,17 @@ def _level_game(plant: Plant, gamma: float, information: str) -> tuple[LQGame | 
     R2 = gamma**2 * np.eye(plant.m_w) - D.T @ D
     r2 = gamma**2 + _norm(D) ** 2
     lam, margin = _relative_min_eig(R2, r2)
-    if not margin > MARGIN_RTOL:
+    R2_margin = Margin(margin, gamma_k(plant.m_w + 2))
+    if R2_margin.verdict != HOLDS:
         key, m, what = ("a2", "E2", "D11") if information == "state" else ("a1", "OL", "Pi D11")
         reason = (
-            f"({key}) fails: gamma^2 I - ({what})'({what}) is not positive definite (smallest eigenvalue "
-            f"{lam:.6g}, relative {margin:.3g}): gamma <= ||{what}||_2 = {_norm(D):.10g}"
+            f"({key}) {_words(R2_margin.verdict)}: gamma^2 I - ({what})'({what}) is not positive definite "
+            f"(smallest eigenvalue {lam:.6g}, relative {margin:.3g}, its rounding {R2_margin.rounding:.2g}): "
+            f"gamma <= ||{what}||_2 = {_norm(D):.10g}"
             + ("" if key == "a2" else ", the part of D11 that no control cancels")
         )
-        return None, {"failed": key, "reason": reason, f"{m}_min": lam, f"{m}_margin": margin}, 0.0, r2
+        fields = {"failed": key, "reason": reason, f"{m}_min": lam, f"{m}_margin": margin}
+        return None, {**fields, "verdict": R2_margin.verdict, "rounding": R2_margin.rounding}, 0.0, r2
     game = plant.game(gamma) if information == "state" else plant.full_information_game(gamma)
     return game, {}, _norm(game.R1), r2
 
@@ -352,19 +501,42 @@ def level_test(plant: Plant, gamma: float, *, tol: float = PSD_RTOL, information
     try:
         sol = solve_gare(game)
     except AssumptionError as exc:
-        return LevelTest(gamma=gamma, passes=False, failed="gare", reason=str(exc), information=information)
+        verdict = UNRESOLVED if isinstance(exc, UnresolvedError) else FAILS
+        return LevelTest(
+            gamma=gamma,
+            passes=False,
+            failed="gare",
+            reason=str(exc),
+            information=information,
+            verdict=verdict,
+        )
     X = sol.X
     K, L = hinf_gains(plant, gamma, information, sol.K, sol.L)
-    m = (_a2_margins if information == "state" else _a1_margins)(game, X, r1, r2)
-    size = float(np.linalg.norm(X, 2))
-    m["psd_margin"] = min_eig(X) / size if size > 0 else 0.0
-    A_K = plant.A - plant.Bu @ K
-    m["rho_controller"] = float(np.max(np.abs(np.linalg.eigvals(A_K))))
-    m["rho_closed_loop"] = float(np.max(np.abs(np.linalg.eigvals(A_K + plant.Bw @ L))))
-    m["psd_floor"] = _psd_floor(game, X, A_K + plant.Bw @ L, m["rho_closed_loop"])
-    failed, reason = _first_failure(m, tol, information, _e2_name(plant))
+    m, g = _measure(plant, game, X, K, L, (r1, r2), information)
+    verdict, failed, margin, reason = _decide(m, g, tol, information, _e2_name(plant))
     return LevelTest(
-        gamma=gamma, passes=failed is None, failed=failed, reason=reason, information=information,
-        K=K, L=L, X=X, gare_residual=sol.residual,
-        **{k: float(v) if v is not None else None for k, v in m.items()},
+        gamma=gamma, passes=verdict == HOLDS, failed=failed, reason=reason, information=information,
+        K=K, L=L, X=X, gare_residual=sol.residual, verdict=verdict,
+        rounding=None if margin is None else float(margin.rounding),
+        **{k: float(v) if v is not None else None for k, v in m.items() if k != "n"},
     )  # fmt: skip
+
+
+def _measure(plant: Plant, game: LQGame, X, K, L, r: tuple[float, float], information: str):
+    """The quantities of the test at ``X`` (fields of :class:`LevelTest`) and the margins that decide it."""
+    size = float(np.linalg.norm(X, 2))
+    A_K = plant.A - plant.Bu @ K
+    terms_K = _norm(np.abs(plant.A) + np.abs(plant.Bu) @ np.abs(K))
+    rho_K, controller = spectral_margin(A_K, terms_K)
+    rho_cl, closed = spectral_margin(A_K + plant.Bw @ L, terms_K + _norm(np.abs(plant.Bw) @ np.abs(L)))
+    m = {
+        "psd_margin": min_eig(X) / size if size > 0 else 0.0,
+        "rho_controller": rho_K,
+        "rho_closed_loop": rho_cl,
+    }
+    m["psd_floor"] = _psd_floor(game, X, A_K + plant.Bw @ L, rho_cl)
+    m["n"] = X.shape[0]
+    curv, g = _curvature_fields(_Curvatures(game, X, *r), information)
+    m.update(curv)
+    g["closed-loop"], g["controller"] = closed, controller
+    return m, g

@@ -37,6 +37,14 @@ finite), the step is the secant root of ``mu`` in ``log gamma`` instead, kept at
 the final tolerance inside the bracket so that the bracket closes, with the Illinois correction
 when one end is kept twice, and replaced by a bisection whenever two steps have not halved the
 bracket: never more than twice the tests of bisection, usually far fewer.
+
+*Unresolved levels.* A test whose verdict is "not resolved at this scale" (a margin within the rounding
+of its computation, :attr:`LevelTest.verdict`) is neither end: it is kept aside
+(:attr:`OptimalLevel.unresolved`) and the search splits the gaps between the ends and the unresolved
+levels next to them, so that ``gamma_lo`` certainly fails and ``gamma_hi`` holds. Where those gaps
+close below the tolerance, the bracket converges around the unresolved band and ``reason`` names it;
+where the band is wider than the tolerance, the search stops with ``converged=False``: the bracket ends
+where rounding stops resolving.
 """
 
 from __future__ import annotations
@@ -49,6 +57,7 @@ import numpy as np
 
 from .. import validation
 from ..errors import NotStabilizingError
+from ..linalg import FAILS, UNRESOLVED
 from ..monitor import ProgressCallback, notify
 from .level import PSD_RTOL, LevelTest, level_test
 from .output import OutputLevelTest, output_level_test
@@ -77,8 +86,9 @@ class OptimalLevel:
     Attributes
     ----------
     gamma_lo, gamma_hi : float
-        ``gamma_lo <= gamma* <= gamma_hi`` as far as the test decides: it passes at ``gamma_hi``
-        and fails at ``gamma_lo`` (or ``gamma_lo = 0``, which is not a level).
+        ``gamma_lo <= gamma* <= gamma_hi`` as far as the test decides: it holds at ``gamma_hi``
+        and certainly fails at ``gamma_lo`` (or ``gamma_lo = 0``, which is not a level), each beyond the
+        rounding of its margins.
     hi_test : LevelTest or OutputLevelTest
         The test at ``gamma_hi`` (it holds the Riccati solutions of that level).
     lo_test : LevelTest or OutputLevelTest or None
@@ -100,6 +110,10 @@ class OptimalLevel:
     lower_bound : float
         The a priori lower bound of ``gamma*`` (module notes).
     information : {"state", "full", "output"}
+    unresolved : tuple of LevelTest or OutputLevelTest
+        The tests whose verdict was "not resolved at this scale" (a margin within the rounding of its
+        computation): in ``levels`` with ``passes`` False, but never taken as ``gamma_lo`` or ``gamma_hi``;
+        ``reason`` names those left inside the bracket.
     """
 
     gamma_lo: float
@@ -116,6 +130,7 @@ class OptimalLevel:
     lqr_norm: float
     lower_bound: float
     information: str = "state"
+    unresolved: tuple = ()
 
     @property
     def bracket(self) -> tuple[float, float]:
@@ -163,6 +178,13 @@ class _Search:
         self.widths: list[float] = []
         self.kept: str | None = None  # the end the last secant step kept
         self.weight = {"lo": 1.0, "hi": 1.0}  # Illinois weights of the ends' margins
+        self.unresolved: list = []  # the tests not resolved at this scale, in the order tested
+
+    def inside(self) -> list:
+        """The unresolved tests strictly inside the bracket, by level."""
+        if self.lo is None or self.hi is None:
+            return []
+        return sorted((t for t in self.unresolved if self.lo.gamma < t.gamma < self.hi.gamma), key=_level)
 
     def test(self, gamma: float, secant: bool = False):
         """Test ``gamma`` and move the end of the bracket it replaces."""
@@ -170,12 +192,16 @@ class _Search:
             raise _Budget
         t = self.run(gamma)
         self.levels.append((t.gamma, t.passes, t.failed))
-        replaced, kept = ("hi", "lo") if t.passes else ("lo", "hi")
-        setattr(self, replaced, t)
-        self.weight[replaced] = 1.0
-        if secant and self.kept == kept:  # the same end kept twice: halve its margin (Illinois)
-            self.weight[kept] *= 0.5
-        self.kept = kept if secant else None
+        if t.verdict == UNRESOLVED:  # neither end: kept aside, and the search works around it
+            self.unresolved.append(t)
+            self.kept = None
+        else:
+            replaced, kept = ("hi", "lo") if t.passes else ("lo", "hi")
+            setattr(self, replaced, t)
+            self.weight[replaced] = 1.0
+            if secant and self.kept == kept:  # the same end kept twice: halve its margin (Illinois)
+                self.weight[kept] *= 0.5
+            self.kept = kept if secant else None
         notify(self.progress, "gamma* search", len(self.levels), self.max_iter, self.where())
         return t
 
@@ -190,8 +216,32 @@ class _Budget(Exception):
     """The test budget ``max_iter`` is spent."""
 
 
+class _Unresolved(Exception):
+    """The bracket cannot close: the levels left inside it are not resolved at this scale."""
+
+
+def _level(t) -> float:
+    return t.gamma
+
+
+def _around_unresolved(s: _Search, width_tol: float) -> float:
+    """The next level where unresolved tests lie inside the bracket: the middle (in ``log gamma``) of the
+    wider of the gaps between the ends and the unresolved levels next to them (the levels between two
+    unresolved ones are left: the band rounding leaves undecided); :class:`_Unresolved` when neither gap is
+    wider than a quarter of the final tolerance (the band is wider than the tolerance)."""
+    inside = s.inside()
+    lo, hi = math.log(s.lo.gamma), math.log(s.hi.gamma)
+    first, last = math.log(inside[0].gamma), math.log(inside[-1].gamma)
+    width, a, b = max((first - lo, lo, first), (hi - last, last, hi))
+    if width <= 0.25 * math.log1p(width_tol / s.hi.gamma):
+        raise _Unresolved
+    return math.exp(0.5 * (a + b))
+
+
 def _next_level(s: _Search, width_tol: float) -> tuple[float, bool]:
     """The next level inside ``(gamma_lo, gamma_hi)`` and whether it is a secant step (module notes)."""
+    if s.inside():
+        return _around_unresolved(s, width_tol), False
     u_lo, u_hi = math.log(s.lo.gamma), math.log(s.hi.gamma)
     s.widths.append(u_hi - u_lo)
     f_lo, f_hi = s.lo.margin, s.hi.margin
@@ -219,11 +269,11 @@ def _start(s: _Search, n0: float) -> float:
 def _start_output(s: _Search, scale: float) -> float:
     """The first passing output-feedback level: ``(1 + 1e-3) scale`` times 4 until the test passes."""
     gamma = first = (1.0 + START_MARGIN) * scale if scale > 0 else 1.0
-    while not s.test(gamma).passes:
+    while not (t := s.test(gamma)).passes:
         if gamma > ASCENT_LIMIT * first:
             raise NotStabilizingError(
                 f"the output-feedback test fails at every level tested from {first:.6g} to {gamma:.6g} "
-                f"({s.lo.reason})"
+                f"({t.reason})"
             )
         gamma *= ASCENT
     return s.hi.gamma
@@ -231,10 +281,12 @@ def _start_output(s: _Search, scale: float) -> float:
 
 def _first_lower(s: _Search, bound: float, atol: float) -> None:
     """A failing level below ``gamma_hi``: the lower bound if it fails, else a descent by factors of 10."""
-    if s.lo is not None or (0 < bound < s.hi.gamma and not s.test(bound).passes):
+    if s.lo is not None or (0 < bound < s.hi.gamma and s.test(bound).verdict == FAILS):
         return
-    while s.hi.gamma > atol:
-        if not s.test(s.hi.gamma / DESCENT).passes:
+    gamma = s.hi.gamma
+    while gamma > atol:  # an unresolved level is passed over: neither end
+        gamma /= DESCENT
+        if s.test(gamma).verdict == FAILS:
             return
 
 
@@ -341,10 +393,25 @@ def optimal_level(
         _first_lower(s, bound, atol)
         while s.lo is not None and s.hi.gamma - s.lo.gamma > rtol * s.hi.gamma + atol:
             s.test(*_next_level(s, rtol * s.hi.gamma + atol))
-        converged, reason = True, "the bracket is within rtol * gamma_hi + atol"
+        converged, reason = True, "the bracket is within rtol * gamma_hi + atol" + _unresolved_words(s)
     except _Budget:
-        reason = f"max_iter={max_iter} level tests spent before the bracket closed"
+        reason = f"max_iter={max_iter} level tests spent before the bracket closed" + _unresolved_words(s)
+    except _Unresolved:
+        reason = (
+            f"the bracket ends where rounding stops resolving: the level test is not resolved at this scale "
+            f"at every level tested inside it{_unresolved_words(s)}"
+        )
     return _result(s, rtol, atol, converged, reason, (n0, bound, information))
+
+
+def _unresolved_words(s: _Search) -> str:
+    """The unresolved tests inside the bracket, in words ("" when there are none)."""
+    inside = s.inside()
+    if not inside:
+        return ""
+    t = inside[0]
+    more = f" and {len(inside) - 1} more" if len(inside) > 1 else ""
+    return f"; not resolved at this scale inside it: gamma = {t.gamma:.10g}{more} ({t.reason})"
 
 
 def _result(s: _Search, rtol, atol, converged, reason, start: tuple[float, float, str]) -> OptimalLevel:
@@ -362,5 +429,5 @@ def _result(s: _Search, rtol, atol, converged, reason, start: tuple[float, float
         gamma_lo=0.0 if s.lo is None else s.lo.gamma, gamma_hi=s.hi.gamma, hi_test=s.hi, lo_test=s.lo,
         lo_reason=lo_reason, converged=converged, reason=reason, rtol=rtol,
         atol=float("nan") if atol is None else atol, tests=len(s.levels), levels=tuple(s.levels),
-        lqr_norm=n0, lower_bound=bound, information=information,
+        lqr_norm=n0, lower_bound=bound, information=information, unresolved=tuple(s.unresolved),
     )  # fmt: skip

@@ -55,14 +55,15 @@ otherwise :class:`~lqgame.errors.NotStabilizingError` says which and by how much
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidOptionError, NotStabilizingError
-from ..linalg import EPS, min_eig, symmetrize
-from .level import MARGIN_RTOL, PSD_RTOL, LevelTest, level_test
+from ..linalg import EPS, FAILS, HOLDS, UNRESOLVED, Margin, min_eig, symmetrize
+from .level import PSD_RTOL, LevelTest, level_test
 from .norm import HinfNorm, hinf_norm
 from .plant import NORM_RTOL, Plant, check_level, realization
 
@@ -106,6 +107,11 @@ class OutputLevelTest:
         ``1 - rho(X Y) / gamma^2``.
     information : str
         ``"output"``.
+    verdict : str
+        ``"holds"``, ``"fails"`` (a condition of either test or the coupling certainly fails) or
+        ``"not resolved at this scale"`` (none certainly fails and ``failed`` is within its rounding).
+    rounding : float or None
+        The rounding of the deciding margin (relative); None when it passes.
     """
 
     gamma: float
@@ -117,6 +123,8 @@ class OutputLevelTest:
     coupling: float | None = None
     coupling_margin: float | None = None
     information: str = "output"
+    verdict: str = FAILS
+    rounding: float | None = None
 
     @property
     def X(self) -> np.ndarray | None:
@@ -153,21 +161,44 @@ def coupling(X: np.ndarray, Y: np.ndarray) -> float:
     return float(max(np.linalg.eigvalsh(symmetrize(root.T @ X @ root))[-1], 0.0))
 
 
-def _coupling_decision(x: LevelTest, y: LevelTest, gamma: float) -> tuple[float, float, str | None]:
-    """``(rho(XY)/gamma^2, 1 - that, failure reason or None)``."""
+def _coupling_decision(x: LevelTest, y: LevelTest, gamma: float) -> tuple[float, Margin, str | None]:
+    """``(rho(XY)/gamma^2, Margin(1 - that, its rounding), reason unless it holds)``."""
     ratio = coupling(x.X, y.X) / gamma**2
     rounding = COUPLING_EPS * EPS * x.X.shape[0] * np.linalg.norm(x.X, 2) * np.linalg.norm(y.X, 2) / gamma**2
-    margin = 1.0 - ratio
-    if margin > max(MARGIN_RTOL, rounding):
+    margin = Margin(1.0 - ratio, float(rounding))
+    if margin.verdict == HOLDS:
         return ratio, margin, None
+    words = "fails" if margin.verdict == FAILS else "is not resolved at this scale"
     return (
         ratio,
         margin,
         (
-            f"the coupling condition fails: rho(X Y) = {ratio * gamma**2:.10g} is not below "
-            f"gamma^2 = {gamma**2:.10g} (relative margin {margin:.3g}; rounding {rounding:.2g})"
+            f"the coupling condition {words}: rho(X Y) = {ratio * gamma**2:.10g} is "
+            f"{'not below' if margin.verdict == FAILS else 'within its rounding of'} "
+            f"gamma^2 = {gamma**2:.10g} "
+            f"(relative margin {margin.value:.3g}; rounding {margin.rounding:.2g})"
         ),
     )
+
+
+def _side_failure(x: LevelTest, y: LevelTest, gamma: float, verdict: str) -> OutputLevelTest | None:
+    """The test decided by the first of the two full-information tests whose verdict is ``verdict``."""
+    for side, t, who in (
+        ("x", x, "X (full information)"),
+        ("y", y, "Y (the filter, on the transposed plant)"),
+    ):
+        if t.verdict == verdict:
+            return OutputLevelTest(
+                gamma,
+                False,
+                f"{side}-{t.failed}",
+                f"{who}: {t.reason}",
+                x,
+                y,
+                verdict=verdict,
+                rounding=t.rounding,
+            )
+    return None
 
 
 def output_level_test(plant: Plant, gamma: float, *, tol: float = PSD_RTOL) -> OutputLevelTest:
@@ -202,17 +233,26 @@ def output_level_test(plant: Plant, gamma: float, *, tol: float = PSD_RTOL) -> O
     dual = plant.dual()
     x = level_test(plant, gamma, tol=tol, information="full")
     y = level_test(dual, gamma, tol=tol, information="full")
-    for side, t, who in (
-        ("x", x, "X (full information)"),
-        ("y", y, "Y (the filter, on the transposed plant)"),
-    ):
-        if not t.passes:
-            return OutputLevelTest(gamma, False, f"{side}-{t.failed}", f"{who}: {t.reason}", x, y)
+    failure = _side_failure(x, y, gamma, FAILS)
+    if failure is not None:
+        return failure
+    if x.X is None or y.X is None:  # an unresolved GARE: no coupling to compute
+        return _side_failure(x, y, gamma, UNRESOLVED)
     ratio, margin, why = _coupling_decision(x, y, gamma)
-    if why is not None:
-        return OutputLevelTest(gamma, False, "coupling", why, x, y, ratio, margin)
-    reason = f"passes: X and Y certified, rho(X Y) / gamma^2 = {ratio:.6g} (margin {margin:.3g})"
-    return OutputLevelTest(gamma, True, None, reason, x, y, ratio, margin)
+    fields = dict(coupling=ratio, coupling_margin=margin.value)
+    if margin.verdict == FAILS:
+        return OutputLevelTest(
+            gamma, False, "coupling", why, x, y, **fields, verdict=FAILS, rounding=margin.rounding
+        )
+    unresolved = _side_failure(x, y, gamma, UNRESOLVED)
+    if unresolved is not None:
+        return dataclasses.replace(unresolved, **fields)
+    if margin.verdict == UNRESOLVED:
+        return OutputLevelTest(
+            gamma, False, "coupling", why, x, y, **fields, verdict=UNRESOLVED, rounding=margin.rounding
+        )
+    reason = f"passes: X and Y certified, rho(X Y) / gamma^2 = {ratio:.6g} (margin {margin.value:.3g})"
+    return OutputLevelTest(gamma, True, None, reason, x, y, **fields, verdict=HOLDS)
 
 
 def _cond(M: np.ndarray) -> float:
