@@ -78,6 +78,7 @@ def _bracket_json(opt) -> dict:
         "lo_reason": opt.lo_reason,
         "bracket_tests": opt.bracket_tests,
         "rtol": opt.rtol,
+        "unresolved": [{"gamma": t.gamma, "condition": t.failed, "reason": t.reason} for t in opt.unresolved],
     }
 
 

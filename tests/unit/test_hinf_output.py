@@ -451,6 +451,18 @@ def test_cli_output_feedback_insisted_on_is_refused_with_the_failing_assumption(
     assert code == 2 and "not allowed with argument" in err
 
 
+def test_cli_json_lists_the_levels_not_resolved_inside_the_bracket():
+    """On ac5's output feedback one level's coupling margin lies within its rounding: the JSON gives it
+    between the bracket's ends, with its reason, and the ends themselves are resolved."""
+    code, out, err = _run(["hinf", "-", "--json"], _file("ac5"))
+    assert code == 0, err
+    payload = json.loads(out)
+    assert payload["lo_failed"] is not None
+    for t in payload["unresolved"]:
+        assert payload["gamma_lo"] < t["gamma"] < payload["gamma_hi"]
+        assert "not resolved at this scale" in t["reason"]
+
+
 def test_cli_state_feedback_with_d11():
     code, out, err = _run(["hinf", "-", "--json"], _file("ac3", measured=False))
     assert code == 0, err

@@ -69,7 +69,7 @@ def test_the_bracket_json_keys_are_the_bracket_fields():
     assert code == 0, err
     payload = json.loads(out)
     fields = {f.name for f in dataclasses.fields(OptimalLevel)}
-    for key in ("gamma_lo", "gamma_hi", "lo_reason", "bracket_tests", "rtol", "information"):
+    for key in ("gamma_lo", "gamma_hi", "lo_reason", "bracket_tests", "rtol", "information", "unresolved"):
         assert key in payload and key in fields, key
     opt = optimal_level(systems.load("toy"), rtol=payload["rtol"])
     assert payload["bracket_tests"] == opt.bracket_tests == len(opt.levels_tested)
