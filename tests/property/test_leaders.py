@@ -61,6 +61,28 @@ def _run(game, leader, update, data, **kw):
     return solve(game, leader=leader, update=update, init=P0, **kw)
 
 
+def _at_its_floor(game, leader, result):
+    """A floor stop hides no wrong answer: the policy is where its last distances say.
+
+    The distance is the saddle's Newton step, the distance to the equilibrium to first order (second order
+    is below 1e-19 at these distances); at its floor its computed values are rounding, so the policy lies
+    within twice the smallest distance of the window of ``L*``, plus ``L*``'s own error from ``X*``'s
+    (:func:`tests.error_model.gare_gain_error`). The floor must also be the one the contract allows
+    (the default tol's runs end within 1e-8, issue 22).
+    """
+    star = result.report.gare
+    floor = min(it.residual for it in result.history[-10:])
+    assert floor <= 1e-8, result.reason
+    K_star, L_star = em.gare_gains(game, star.X)
+    P, P_star = (result.L, L_star) if leader == "L" else (result.K, K_star)
+    allowed = 2.0 * floor * np.linalg.norm(P_star) + em.gare_gain_error(
+        game, star.X, em.gare_error(game, star.X)
+    )
+    assert np.linalg.norm(P - P_star) <= allowed, (np.linalg.norm(P - P_star), allowed)
+    _event("leader: stopped at its rounding floor, within it of the equilibrium")
+    return False
+
+
 def _converged_or_slow(game, leader, result, tol=1e-10):
     """Whether ``result`` converged; if not, assert that the theory predicts more iterations than it had.
 
@@ -71,6 +93,8 @@ def _converged_or_slow(game, leader, result, tol=1e-10):
     """
     if result.converged:
         return True
+    if result.reason.startswith("the estimated relative distance to the equilibrium stopped decreasing"):
+        return _at_its_floor(game, leader, result)
     assert result.update == "natural-gradient" and result.reason.startswith("max_iter"), result.reason
     star = result.report.gare
     O = np.linalg.eigvalsh(O_matrix(game, star.X, leader=leader))
