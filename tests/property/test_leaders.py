@@ -61,6 +61,10 @@ def _run(game, leader, update, data, **kw):
     return solve(game, leader=leader, update=update, init=P0, **kw)
 
 
+#: how the reason of a floor stop begins (lqgame.progress.FloorDetector)
+FLOOR_STOP = "the estimated relative distance to the equilibrium stopped decreasing"
+
+
 def _at_its_floor(game, leader, result):
     """A floor stop hides no wrong answer: the policy is where its last distances say.
 
@@ -93,7 +97,7 @@ def _converged_or_slow(game, leader, result, tol=1e-10):
     """
     if result.converged:
         return True
-    if result.reason.startswith("the estimated relative distance to the equilibrium stopped decreasing"):
+    if result.reason.startswith(FLOOR_STOP):
         return _at_its_floor(game, leader, result)
     assert result.update == "natural-gradient" and result.reason.startswith("max_iter"), result.reason
     star = result.report.gare
@@ -361,7 +365,8 @@ def test_with_one_leader_input_natural_gradient_and_quasi_newton_coincide(leader
     P0 = data.draw(admissible_starts(game, leader), label="start")
     ng = solve(game, leader=leader, update="natural-gradient", init=P0, max_iter=MAX_ITER)
     qn = solve(game, leader=leader, update="quasi-newton", init=P0, max_iter=MAX_ITER)
-    assert ng.converged and qn.converged
+    for run in (ng, qn):  # where the floor lies near tol, rounding decides whether a run ends below it
+        assert run.converged or (run.reason.startswith(FLOOR_STOP) and not _at_its_floor(game, leader, run))
     # the same iterates, computed in two ways: their distances agree where they are far above their rounding,
     # and which iterate first dips below tol itself is decided by rounding where the floor lies near tol (a
     # thorough draw: both runs reached 1e-8 together, and tol at iterations 7 and 11)
