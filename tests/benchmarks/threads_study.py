@@ -88,8 +88,13 @@ def _run_child(setting: str, sizes) -> dict:
 
 
 def _busy() -> subprocess.Popen:
-    """A process that keeps one core busy (pure Python: it takes no BLAS threads itself)."""
-    return subprocess.Popen([sys.executable, "-c", "while True:\n    pass"])
+    """A process that keeps one core busy (pure Python: it takes no BLAS threads itself).
+
+    It spins only while this process lives: a study killed by a timeout or a signal runs no ``finally``,
+    and an orphan would keep the core busy after it.
+    """
+    code = f"import os\nparent = {os.getpid()}\nwhile os.getppid() == parent:\n    pass"
+    return subprocess.Popen([sys.executable, "-c", code])
 
 
 def study(sizes=SIZES) -> dict:
