@@ -4,6 +4,7 @@ Usage (``make bench-large`` runs both steps; many minutes: scipy alone takes sev
 
     python benchmarks/large.py run [--out benchmarks/large.json] [--sizes 250 500 1000 2000] \
         [--gamma-sizes 250 500 1000] [--thread-sizes 500 1000 2000] [--competing-sizes 500 1000]
+    python benchmarks/large.py run --append --sizes --gamma-sizes 2000 --thread-sizes --competing-sizes
     python benchmarks/large.py report benchmarks/large.json [--table docs/includes/perf-large.md]
 
 ``run`` times, at each size of :data:`SIZES`,
@@ -20,8 +21,10 @@ Every measurement runs in a fresh process (``child``), so that its memory peak (
 high-water mark above what the process held before the call, Linux ``VmHWM`` reset through
 ``/proc/self/clear_refs``) and its thread setting are its own; the games are drawn once, in this
 process, and handed to the children as pickles. Progress lines go to standard error, and the JSON is
-rewritten after each measurement (``"complete": false`` until the last). ``report`` writes the
-performance page's include (the tables, the fitted exponents, the ratios) from that file alone.
+rewritten after each measurement (``"complete": false`` until the last). ``run --append`` adds the
+measurements of a second run (a size the first run's budget left out) to a complete run of the same
+machine and versions, each marked with its run. ``report`` writes the performance page's include (the
+tables, the fitted exponents, the ratios) from that file alone.
 """
 
 from __future__ import annotations
@@ -213,13 +216,21 @@ def _busy() -> subprocess.Popen:
 class _Run:
     """The measurements so far, written to ``out`` after each one, with progress lines."""
 
-    def __init__(self, out: Path, sizes, tmp: Path):
+    def __init__(self, out: Path, sizes, tmp: Path, append: bool = False):
         self.out, self.tmp, self.t0 = out, tmp, time.perf_counter()
+        started = time.strftime("%Y-%m-%d %H:%M:%S")
+        self.run_index = None
+        if append:
+            self.data = _appendable(out)
+            self.data.setdefault("appended", []).append({"started": started, "commit": _commit()})
+            self.data["sizes"] = sorted(set(self.data["sizes"]) | set(sizes))
+            self.run_index = len(self.data["appended"]) + 1  # the first run is run 1
+            return
         self.data = {
             "complete": False,
             "sizes": sorted(set(sizes)),
             "machine": _machine(),
-            "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+            "started": started,
             "measurements": [],
         }
 
@@ -227,6 +238,8 @@ class _Run:
         label = " ".join(f"{k}={v}" for k, v in key.items()) + f" {method}"
         print(f"[bench-large] {self._clock()} {label} {setting} ...", file=sys.stderr, flush=True)
         rec = dict(key, method=method, setting=setting, **_spawn(method, problem_file, rounds, setting, **kw))
+        if self.run_index is not None:
+            rec["run"] = self.run_index
         self.data["measurements"].append(rec)
         self.save()
         said = rec.get("error") or (
@@ -244,6 +257,25 @@ class _Run:
         tmp = self.out.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(self.data, indent=1) + "\n")
         tmp.replace(self.out)
+
+
+def _appendable(out: Path) -> dict:
+    """The complete run in ``out``, if it was measured on this machine with these versions.
+
+    An appended run adds measurements (for example a size the first run's budget left out) to a run
+    whose other numbers stay as they were; its rows are only comparable with them on the same machine.
+    """
+    if not out.exists():
+        raise SystemExit(f"--append: expected an existing run in {out}; found no file")
+    data = json.loads(out.read_text())
+    if not data.get("complete"):
+        raise SystemExit(f"--append: expected a complete run in {out}; found an unfinished one")
+    here = {k: v for k, v in _machine().items() if k != "commit"}
+    there = {k: data["machine"].get(k) for k in here}
+    if here != there:
+        differ = ", ".join(f"{k} {there[k]!r} there, {here[k]!r} here" for k in here if here[k] != there[k])
+        raise SystemExit(f"--append: {out} was measured elsewhere ({differ}); run it whole instead")
+    return data
 
 
 def _machine() -> dict:
@@ -327,16 +359,20 @@ def _gamma_search(run: _Run, sizes) -> None:
             run.measure(key, "gamma-scipy", plant, 1, gamma=rec["gamma_hi"])
 
 
-def run(out: Path, sizes, gamma_sizes, thread_sizes, competing_sizes) -> None:
-    """Every measurement of the module docstring, into ``out``."""
+def run(out: Path, sizes, gamma_sizes, thread_sizes, competing_sizes, append: bool = False) -> None:
+    """Every measurement of the module docstring, into ``out`` (``append``: added to the run there)."""
     with tempfile.TemporaryDirectory(prefix="lqgame-bench-large-") as tmp:
-        r = _Run(out, set(sizes) | set(gamma_sizes), Path(tmp))
+        r = _Run(out, set(sizes) | set(gamma_sizes), Path(tmp), append)
         _random_games(r, sizes, thread_sizes, competing_sizes)
         _gamma_search(r, gamma_sizes)
-        r.data.update(complete=True, finished=time.strftime("%Y-%m-%d %H:%M:%S"))
-        r.data["minutes"] = (time.perf_counter() - r.t0) / 60.0
+        minutes = (time.perf_counter() - r.t0) / 60.0
+        ended = {"finished": time.strftime("%Y-%m-%d %H:%M:%S"), "minutes": minutes}
+        if append:
+            r.data["appended"][-1].update(ended)
+        else:
+            r.data.update(ended, complete=True)
         r.save()
-    print(f"[bench-large] done in {r.data['minutes']:.1f} min -> {out}", file=sys.stderr)
+    print(f"[bench-large] done in {ended['minutes']:.1f} min -> {out}", file=sys.stderr)
 
 
 # ----------------------------------------------------------------------------------------- the report
@@ -432,7 +468,7 @@ def random_table(data: dict) -> list[str]:
         dist = " / ".join(f"{agree[m]:.0e}" if m in agree else "—" for m in ("scipy", "solve"))
         its = f" ({d['iterations']})" if d is not None else ""
         lines.append(
-            f"| {n} | {_t(s, True)} | {_t(g, True)} | {ratio(g)} | {_t(d, True)}{its} | {ratio(d)} "
+            f"| {_n(s, n)} | {_t(s, True)} | {_t(g, True)} | {ratio(g)} | {_t(d, True)}{its} | {ratio(d)} "
             f"| {_mib(s)} / {_mib(g)} / {_mib(d)} | {res} | {dist} |"
         )
     return lines
@@ -450,7 +486,7 @@ def gamma_table(data: dict) -> list[str]:
             continue
         ratio = "—" if s is None else f"{_cpu(g) / _cpu(s):.1f}"
         lines.append(
-            f"| {n} | {_t(g, True)} | {g['tests']} | [{g['gamma_lo']:.10g}, {g['gamma_hi']:.10g}] "
+            f"| {_n(g, n)} | {_t(g, True)} | {g['tests']} | [{g['gamma_lo']:.10g}, {g['gamma_hi']:.10g}] "
             f"| {_t(s, True)} | {ratio} | {_mib(g)} |"
         )
     return lines
@@ -485,7 +521,7 @@ def thread_table(data: dict) -> tuple[list[str], list[float], list[float]]:
 def header(data: dict) -> list[str]:
     """The machine, the thread setting, the load and the run's length."""
     m = data["machine"]
-    loads = [x for r in data["measurements"] if "loadavg" in r for x in r["loadavg"]]
+    loads = _loads(data)
     state = "" if data.get("complete") else " **The run did not finish: the tables are partial.**"
     return [
         f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}, scipy "
@@ -493,6 +529,7 @@ def header(data: dict) -> list[str]:
         + (f", {data['minutes']:.0f} minutes" if "minutes" in data else "")
         + (f", commit {m['commit'][:10]}" if m.get("commit") else "")
         + f".{state}",
+        *appended_lines(data),
         "",
         "Thread setting: every measurement outside the thread table runs with one BLAS thread "
         "(`OPENBLAS_NUM_THREADS=1`, `OMP_NUM_THREADS=1`) and lqgame's own limit off "
@@ -517,6 +554,31 @@ def header(data: dict) -> list[str]:
     ]
 
 
+def _loads(data: dict, run: int | None = None) -> list[float]:
+    """The load averages read around the measurements of ``run`` (None: the first run's)."""
+    return [x for r in data["measurements"] if r.get("run") == run and "loadavg" in r for x in r["loadavg"]]
+
+
+def appended_lines(data: dict) -> list[str]:
+    """One sentence per run appended to the first (``run --append``): when, which commit, its load."""
+    out = []
+    for k, a in enumerate(data.get("appended", []), start=2):
+        loads = _loads(data, k)
+        load = f", 1-minute load {min(loads):.2f} to {max(loads):.2f}" if loads else ""
+        length = f", {a['minutes']:.0f} minutes" if "minutes" in a else ", **did not finish**"
+        out += [
+            "",
+            f"Run {k}, appended on the same machine and versions: run of {a['started']}{length}, commit "
+            f"{a['commit'][:10]}{load}. Its rows are marked (run {k}); every other row is the first run's.",
+        ]
+    return out
+
+
+def _n(rec: dict, n: int) -> str:
+    """The size cell of a table row, with the run it comes from when that is not the first."""
+    return f"{n} (run {rec['run']})" if rec.get("run") else str(n)
+
+
 def scaling_lines(data: dict) -> list[str]:
     """The fitted exponents and the largest size measured, in words."""
     names = (
@@ -529,9 +591,10 @@ def scaling_lines(data: dict) -> list[str]:
     for family, method, label in names:
         fit = fitted_exponent(data, family, method)
         if fit is not None:
+            cells = [_n(_find(data, family=family, n=n, method=method), n) for n in fit[1]]
             out.append(
                 f"- {label}: CPU time ∝ n^{fit[0]:.2f} (least-squares fit over n = "
-                f"{', '.join(map(str, fit[1]))}; largest n measured {fit[1][-1]})"
+                f"{', '.join(cells)}; largest n measured {fit[1][-1]})"
             )
     return out
 
@@ -602,11 +665,12 @@ def main(argv=None) -> int:
     p.add_argument("command", choices=("run", "report", "child"))
     p.add_argument("args", nargs="*")
     p.add_argument("--out", type=Path, default=HERE / "large.json")
-    p.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    p.add_argument("--sizes", type=int, nargs="*", default=list(SIZES))
     p.add_argument("--gamma-sizes", type=int, nargs="*", default=list(GAMMA_SIZES))
     p.add_argument("--thread-sizes", type=int, nargs="*", default=list(THREAD_SIZES))
     p.add_argument("--competing-sizes", type=int, nargs="*", default=list(COMPETING_SIZES))
     p.add_argument("--table", type=Path, default=TABLE)
+    p.add_argument("--append", action="store_true", help="add the measurements to the complete run in --out")
     p.add_argument("--x-file")
     p.add_argument("--gamma", type=float)
     a = p.parse_args(argv)
@@ -614,7 +678,7 @@ def main(argv=None) -> int:
         method, problem_file, rounds = a.args
         print(json.dumps(child(method, problem_file, int(rounds), a.x_file, a.gamma)))
     elif a.command == "run":
-        run(a.out, a.sizes, a.gamma_sizes, a.thread_sizes, a.competing_sizes)
+        run(a.out, a.sizes, a.gamma_sizes, a.thread_sizes, a.competing_sizes, a.append)
     else:
         report(Path(a.args[0]) if a.args else a.out, a.table)
     return 0
