@@ -32,12 +32,13 @@ from .linalg import (
     UNRESOLVED,
     Margin,
     combined_verdict,
-    congruence_rounding,
+    congruence_majorant,
     gamma,
     is_stabilizable,
     max_eig,
     min_eig,
     stein_residual_bound,
+    symmetric_eig_extremes,
     symmetric_norm2,
     symmetrize,
 )
@@ -281,12 +282,16 @@ class CurvatureRounding:
         )
         A_terms = np.abs(game.A) + np.abs(B) @ np.abs(KL)
         self.residual = stein_residual_bound(self.A_cl, A_terms, M, M_terms, X)
+        # one solve for the four margins: they read the same error of X* in different directions
+        self.majorant = congruence_majorant(self.A_cl, self.residual)
 
     def margin(self, C: np.ndarray, N: np.ndarray) -> Margin:
         """``lambda_min(C)`` with its rounding, ``C = +-N'GN``."""
         formation = gamma(self.n + N.shape[0] + 2) * symmetric_norm2(np.abs(N.T) @ self.G_terms @ np.abs(N))
-        carried = congruence_rounding(self.A_cl, self.residual, self.B @ N)
-        return Margin(min_eig(C), formation + carried + gamma(C.shape[0]) * symmetric_norm2(C))
+        W = self.B @ N
+        carried = symmetric_norm2(W.T @ self.majorant @ W) if self.majorant is not None else np.inf
+        lo, hi = symmetric_eig_extremes(C)
+        return Margin(lo, formation + carried + gamma(C.shape[0]) * max(-lo, hi, 0.0))
 
 
 def _block(top: np.ndarray, bottom: np.ndarray) -> np.ndarray:

@@ -49,6 +49,7 @@ __all__ = [
     "UNRESOLVED",
     "combined_verdict",
     "stein_residual_bound",
+    "congruence_majorant",
     "congruence_rounding",
     "trace_rounding",
     "term_magnitude",
@@ -533,20 +534,31 @@ def stein_residual_bound(
 def congruence_rounding(A_cl: np.ndarray, E: np.ndarray, W: np.ndarray) -> float:
     """A bound on ``||W' dX W||_2`` where ``dX = sum_k A_cl'^k D A_cl^k`` and ``|D| <= E`` entrywise.
 
-    For a positive ``s``, ``|u' D u| <= u' diag(d) u`` with ``d_i = (E s)_i / s_i`` (``2|u_i u_j| <=
-    (s_j/s_i) u_i^2 + (s_i/s_j) u_j^2``), so ``|v' W' dX W v| <= v' W' Z W v`` with
-    ``Z = A_cl' Z A_cl + diag(d)``: the error of a solution in the directions ``W`` that a margin reads,
-    which is far below ``||W||^2 ||dX||`` when ``X`` is badly scaled. ``s_i = E_ii^{-1/2}`` makes ``d`` about
-    ``n diag(E)`` where ``E`` is dominated by its diagonal's geometric means.
+    ``||W' Z W||_2`` with ``Z`` the :func:`congruence_majorant` of ``(A_cl, E)`` (``inf`` where ``A_cl`` is
+    not stable); a caller reading several directions ``W`` of one error computes ``Z`` once.
+    """
+    Z = congruence_majorant(A_cl, E)
+    if Z is None:
+        return float("inf")
+    return float(np.linalg.norm(W.T @ Z @ W, 2)) if W.size else 0.0
+
+
+def congruence_majorant(A_cl: np.ndarray, E: np.ndarray) -> np.ndarray | None:
+    """``Z = A_cl' Z A_cl + diag(d)``, with ``|v' W' dX W v| <= v' W' Z W v`` for every ``W`` and ``v``.
+
+    Here ``dX = sum_k A_cl'^k D A_cl^k`` and ``|D| <= E`` entrywise. For a positive ``s``, ``|u' D u| <=
+    u' diag(d) u`` with ``d_i = (E s)_i / s_i`` (``2|u_i u_j| <= (s_j/s_i) u_i^2 + (s_i/s_j) u_j^2``): the
+    error of a solution in the directions ``W`` that a margin reads, which is far below ``||W||^2 ||dX||``
+    when ``X`` is badly scaled. ``s_i = E_ii^{-1/2}`` makes ``d`` about ``n diag(E)`` where ``E`` is
+    dominated by its diagonal's geometric means. None where ``A_cl`` is not stable.
     """
     diag = np.diag(E)
     s = 1.0 / np.sqrt(np.maximum(diag, np.finfo(float).tiny * max(float(diag.max()), 1.0)))
     d = (E @ s) / s
     try:
-        Z = solve_value_lyapunov(A_cl, np.diag(d))
+        return solve_value_lyapunov(A_cl, np.diag(d))
     except NotStabilizingError:
-        return float("inf")
-    return float(np.linalg.norm(W.T @ Z @ W, 2)) if W.size else 0.0
+        return None
 
 
 def trace_rounding(X: np.ndarray, Sigma: np.ndarray) -> float:
