@@ -58,9 +58,9 @@ class Iterate:
     natural_gradient_norm : float
         ``||N||_F`` of the leader (``2||V||_F`` when L leads, ``2||U||_F`` when K leads).
     residual : float
-        The stopping quantity: ``||V||_F / (||R2 L||_F + ||B2'X A_KL||_F)`` (mirror
-        for K); for the projected baseline the same ratio with the gradient
-        mapping in place of the gradient.
+        The stopping quantity, compared with ``tol``: the estimated distance of ``(K, L)`` to the
+        equilibrium relative to it, from the saddle point's Newton step
+        (:func:`lqgame.leaders.equilibrium_distance`), for every update rule and follower.
     step : float or None
         The step ``eta`` that produced this iterate (``None`` at the start).
     follower_iterations : int

@@ -91,8 +91,8 @@ def _converged_or_slow(game, leader, result, tol=1e-10):
     """Whether ``result`` converged; if not, assert that the theory predicts more iterations than it had.
 
     Near L* the natural-gradient leader contracts by 1 - lambda_min(O*)/lambda_max(O*) per step
-    (C9; observed on the bundled ``ill_conditioned`` game), so from a relative natural gradient
-    r_0 it needs about cond(O*) ln(r_0 / tol) steps: with cond(O*) ~ 1e3 (which random games
+    (C9; observed on the bundled ``ill_conditioned`` game), so from an estimated distance to the
+    equilibrium r_0 it needs about cond(O*) ln(r_0 / tol) steps: with cond(O*) ~ 1e3 (which random games
     reach) that is ~1e4 steps, beyond a test's budget. Only such a run may stop at max_iter.
     """
     if result.converged:
@@ -300,8 +300,8 @@ def _assert_quadratic_tail(game, result, leader):
 @budget(80)
 @given(leader=st.sampled_from(["L", "K"]), data=st.data())
 def test_quasi_newton_converges_quadratically_on_its_last_steps(leader, data):
-    """C2: quadratic on the last steps (see ``_assert_quadratic_tail``), at most 30 iterations to a relative
-    natural gradient of 1e-10 (the default tol).
+    """C2: quadratic on the last steps (see ``_assert_quadratic_tail``), at most 30 iterations to an
+    estimated distance to the equilibrium of 1e-10 (the default tol).
 
     The run asks for tol = 1e-12 to see more of the tail; on ill-conditioned games the residual's
     rounding floor can lie above that (see ``test_quasi_newton_residual_floor``), and the run then
