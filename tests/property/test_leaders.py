@@ -290,10 +290,14 @@ def _assert_quadratic_tail(game, result, leader):
         # long first step lowers the first estimate (thorough profile: errors 0.57, 1.0e-2, 3.0e-5, 9.7e-9
         # with orders 1.46, 1.37, seed 2532713296; 4.1, 4.9e-3, 2.2e-5, 1.0e-8 with 0.81, 1.41, seed
         # 1284978113; the next errors, 2.8e-15 and 5.3e-14, lie below the floor). Newton's step then
-        # shows as a one-step contraction e_(j+1)/e_j below 1e-3 (0.00032 and 0.00048 there); the natural
-        # gradient's rate 1 - lmin(O*)/lmax(O*) is that small only where cond(O*) < 1.001.
-        ratios = [b / a for a, b in zip(err, err[1:]) if a > b > floor]
-        assert max(orders) >= 1.5 or min(ratios) < 1e-3, (orders, err)
+        # shows as a one-step contraction below 1e-3 (0.00032 and 0.00048 there); the natural gradient's
+        # rate 1 - lmin(O*)/lmax(O*) is that small only where cond(O*) < 1.001. The errors are measured
+        # against the computed P*, within `floor` of the true ones, so the true contraction of a step is
+        # at most (e_(j+1) + floor) / (e_j - floor): a step that lands within the floor still bounds it
+        # (thorough seed 1943639434: 1.9e-5 to 1.5e-11 with a floor of 8.7e-11, at most 5.5e-6, after one
+        # order estimate of 1.46 from 0.55, 8.4e-3, 1.9e-5).
+        ratios = [(b + floor) / (a - floor) for a, b in zip(err, err[1:]) if a > b and a > 2 * floor]
+        assert max(orders) >= 1.5 or min(ratios) < 1e-3, (orders, err, floor)
     return err
 
 
