@@ -33,4 +33,4 @@ def test_the_committed_run_is_complete_and_reaches_n_2000():
     }
     for n in (1000, 2000):
         assert {("scipy", n), ("gare", n), ("solve", n)} <= measured
-    assert any(method == "gamma" and n >= 1000 for method, n in measured)
+    assert {("gamma", 1000), ("gamma", 2000), ("gamma-scipy", 2000)} <= measured

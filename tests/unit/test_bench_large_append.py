@@ -63,7 +63,8 @@ def test_an_appended_run_keeps_the_first_and_marks_its_own_rows(tmp_path, monkey
     r.data["measurements"].append(rec)
     r.data["appended"][-1].update(minutes=12.0)
     text = large.render(r.data)
-    assert r.run_index == 2
-    assert "| 4000 (run 2) |" in text
-    assert "Run 2, appended on the same machine and versions" in text and "commit abc" in text
-    assert "n = 500, 1000, 4000 (run 2)" in text  # the gamma* fit names the row it takes from run 2
+    k = len(data.get("appended", [])) + 2  # the first run is run 1, the committed appended ones follow
+    assert r.run_index == k
+    assert f"| 4000 (run {k}) |" in text
+    assert f"Run {k}, appended on the same machine and versions" in text and "commit abc" in text
+    assert f"4000 (run {k}); largest n measured 4000" in text  # the gamma* fit names the row it takes
