@@ -254,8 +254,9 @@ class CurvatureRounding:
     ``dG`` moves a Schur complement by ``N' dG N`` to first order, so ``lambda_min(C)`` errs by at most
 
     - ``gamma_{n+m+2} || |N|' (|R| + |B|'|X*||B|) |N| ||_2``: forming ``G`` and the complement from ``X*``;
-    - the error of ``X*`` itself read in the directions ``W = BN``: :func:`lqgame.linalg.congruence_rounding`
-      of the GARE's closed loop and an entrywise bound on its residual at the gains of ``X*``
+    - the error of ``X*`` itself read in the directions ``W = BN``: ``||W' Z W||_2``, ``Z`` the
+      :func:`lqgame.linalg.congruence_majorant` of the GARE's closed loop and an entrywise bound on its
+      residual at the gains of ``X*``
       (:func:`lqgame.linalg.stein_residual_bound`; the Riccati residual is that Stein residual, and the
       GARE's derivative at ``X*`` that Stein operator);
     - ``gamma_k ||C||_2``: the eigenvalue solve's backward error.

@@ -50,7 +50,6 @@ __all__ = [
     "combined_verdict",
     "stein_residual_bound",
     "congruence_majorant",
-    "congruence_rounding",
     "trace_rounding",
     "term_magnitude",
     "EPS",
@@ -529,18 +528,6 @@ def stein_residual_bound(
     residual = np.abs(A_cl.T @ X @ A_cl + M - X)
     terms = A_terms.T @ np.abs(X) @ np.abs(A_cl) + M_terms + np.abs(X)
     return symmetrize(residual + gamma(2 * n + 2) * terms)
-
-
-def congruence_rounding(A_cl: np.ndarray, E: np.ndarray, W: np.ndarray) -> float:
-    """A bound on ``||W' dX W||_2`` where ``dX = sum_k A_cl'^k D A_cl^k`` and ``|D| <= E`` entrywise.
-
-    ``||W' Z W||_2`` with ``Z`` the :func:`congruence_majorant` of ``(A_cl, E)`` (``inf`` where ``A_cl`` is
-    not stable); a caller reading several directions ``W`` of one error computes ``Z`` once.
-    """
-    Z = congruence_majorant(A_cl, E)
-    if Z is None:
-        return float("inf")
-    return float(np.linalg.norm(W.T @ Z @ W, 2)) if W.size else 0.0
 
 
 def congruence_majorant(A_cl: np.ndarray, E: np.ndarray) -> np.ndarray | None:
