@@ -37,6 +37,7 @@ from .linalg import (
     term_magnitude,
     try_value_lyapunov,
 )
+from .linalg import gamma as gamma_k
 from .threads import blas_threads
 
 __all__ = [
@@ -608,6 +609,51 @@ def _gare_residual(game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray) ->
     return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny))
 
 
+def _gare_residual_rounding(
+    game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray, KL: np.ndarray
+) -> float:
+    """A first-order bound on the rounding of :func:`_gare_residual` at ``X``, relative to its scale.
+
+    The residual ``A'XA - X + Q - F'G^{-1}F`` (``F = B'XA``, ``G = R + B'XB``, ``KL = G^{-1}F``) sums terms of
+    size ``|A'||X||A|``, ``X`` and ``Q``; forming ``F`` and ``G`` errs by ``dF <= gamma |B'||X||A|`` and
+    ``dG <= gamma (|R| + |B'||X||B|)``, and the solve by a backward error ``gamma ||G||``. Since
+    ``F'G^{-1} = KL'``, these move ``F'G^{-1}F`` by at most ``2 ||KL|| ||dF|| + ||KL||^2 ||dG||``, whatever
+    the conditioning of ``G``. So
+
+        ``gamma_k (T_0 + 2 ||KL||_2 ||B'||X||A|| + ||KL||_2^2 (|| |R| + |B'||X||B| || + ||G||)) / scale``
+
+    with ``T_0 = || |A'||X||A| || + ||X|| + ||Q||``, ``k = n + m + 2``, and ``scale`` the residual's
+    (:func:`_gare_residual`). Near ``gamma*``, where ``X`` and the gains grow, this is far above the fixed
+    :data:`RESIDUAL_RTOL`: a residual below it is then rounding, not evidence against ``X``.
+    """
+    A, aX, aB = game.A, np.abs(X), np.abs(B)
+    nrm = np.linalg.norm
+    kl = float(nrm(KL, 2))
+    t0 = term_magnitude(A.T, X, A) + float(nrm(X) + nrm(game.Q))
+    t1 = 2.0 * kl * float(nrm(aB.T @ aX @ np.abs(A)))
+    t2 = kl**2 * float(nrm(np.abs(R) + aB.T @ aX @ aB) + nrm(R + B.T @ X @ B))
+    scale = float(nrm(game.Q) + nrm(A.T @ X @ A) + nrm(X))
+    return gamma_k(game.n + B.shape[1] + 2) * (t0 + t1 + t2) / max(scale, np.finfo(float).tiny)
+
+
+def _accepted(
+    game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray, KL: np.ndarray, residual: float, floor
+) -> bool:
+    """Whether a refined, stabilizing ``X`` passes the residual check of :func:`solve_gare`.
+
+    Its residual is below :data:`RESIDUAL_RTOL`, or, where Newton's refinement ended at its rounding floor
+    (``floor`` not None) and the pencil is clear of the unit circle (:data:`PENCIL_GAP`, so the stabilizing
+    solution exists and is unique), below the rounding of the residual itself
+    (:func:`_gare_residual_rounding`): ``X`` is then the solution to working precision, with the error
+    ``floor`` reports.
+    """
+    if residual <= RESIDUAL_RTOL:
+        return True
+    if floor is None or not residual <= _gare_residual_rounding(game, B, R, X, KL):
+        return False
+    return _pencil_distance_to_unit_circle(game) > PENCIL_GAP
+
+
 def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, KL: np.ndarray, X: np.ndarray) -> bool:
     """Whether ``X`` solves the GARE to its rounding floor, ``KL = [K; L]`` the gains of ``X``
     (:func:`_solved_to_floor`)."""
@@ -663,7 +709,10 @@ def _no_solution(game: LQGame, why: str) -> AssumptionError:
     the basis (``eps cond(U1) >= 1e-2``, the error model's resolvability), double precision cannot
     decide whether a stabilizing solution exists: an :class:`UnresolvedError` says so, instead of
     claiming there is none (``A = diag(1e8, 0.5)`` has one, of size ``4.6e16``, that no
-    double-precision solve reaches).
+    double-precision solve reaches). Where ``U1`` is resolvably invertible the solution exists, and a
+    solve that did not reach it is unresolved too (an :class:`UnresolvedError` that says the solution
+    exists). Only a pencil within :data:`PENCIL_GAP` of the circle, or an unstabilizable game, gives the
+    certified :class:`AssumptionError`.
     """
     try:
         distance = _pencil_distance_to_unit_circle(game)
@@ -675,7 +724,15 @@ def _no_solution(game: LQGame, why: str) -> AssumptionError:
         clear = distance > PENCIL_GAP and is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
         cond = _stable_basis_condition(game) if clear else 0.0
     except (np.linalg.LinAlgError, ValueError):
-        gap, cond = "", 0.0
+        gap, cond, clear = "", 0.0, False
+    if clear and cond * EPS < 1e-2:
+        return UnresolvedError(
+            f"the game's GARE has a stabilizing solution, but no solve reached it accurately: the symplectic "
+            f"pencil is clear of the unit circle (by {distance:.3g}) and the basis [U1; U2] of its stable "
+            f"subspace has an invertible U1 (cond(U1) = {cond:.3g}), so X = U2 U1^-1 exists; the best "
+            f"candidate was rejected ({why}); whether the saddle point's other conditions hold is not "
+            f"resolved at this scale"
+        )
     if not cond * EPS < 1e-2:
         return UnresolvedError(
             f"whether the game's GARE has a stabilizing solution is not resolved at this scale: the "
@@ -703,9 +760,12 @@ def solve_gare(game: LQGame) -> GARESolution:
     refinement (the joint Hewer step: ``X_k`` from the value Lyapunov equation at
     the gains, then the gains from ``X_k``; at most 60 steps, until they stop changing).
     The solution is accepted only if every refined closed loop is Schur and
-    the relative GARE residual is below ``1e-8``: with an indefinite ``R``,
-    ``scipy.linalg.solve_discrete_are`` can return a wrong matrix without an
-    error when the symplectic pencil has eigenvalues on the unit circle.
+    the relative GARE residual is below ``1e-8`` (:data:`RESIDUAL_RTOL`), or, where
+    Newton's refinement ended at its rounding floor and the pencil is clear of the unit
+    circle, below the rounding of the residual's own evaluation (near ``gamma*`` of an
+    H-infinity game, where ``X`` grows, that rounding is far above ``1e-8``): with an
+    indefinite ``R``, ``scipy.linalg.solve_discrete_are`` can return a wrong matrix
+    without an error when the symplectic pencil has eigenvalues on the unit circle.
     A game with a discount or cross terms is solved on its folded form
     (:meth:`lqgame.LQGame.folded`): ``X`` and ``Y`` are the same, ``K*`` and ``L*`` are
     returned in the user's coordinates, and the closed-loop eigenvalues are those of the
@@ -717,6 +777,10 @@ def solve_gare(game: LQGame) -> GARESolution:
         If the GARE has no stabilizing solution (the game has no stabilizing
         saddle point of the kind Assumption 1 needs); the message gives the
         distance of the pencil's eigenvalues to the unit circle.
+    UnresolvedError
+        If no solve reached a certified solution but the pencil is clear of the unit circle:
+        where its stable subspace's ``U1`` is resolvably invertible a solution exists that double
+        precision did not reach accurately, elsewhere its existence is not resolved at this scale.
 
     Examples
     --------
@@ -806,7 +870,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
     eig = eigenvalues(A_cl)
     rho = float(np.max(np.abs(eig)))
     residual = _gare_residual(game, B, R, X)
-    if not (rho < 1.0 and np.all(np.isfinite(KL)) and residual <= RESIDUAL_RTOL):
+    if not (rho < 1.0 and np.all(np.isfinite(KL)) and _accepted(game, B, R, X, KL, residual, floor)):
         raise _RefinementFailed(
             f"the best candidate has relative residual {residual:.3g} and spectral radius {rho:.6g}"
         )

@@ -54,7 +54,12 @@ computation: the curvatures against ``gamma_{n+m+2}`` times the terms they are f
 sign to resolve, so the tolerance defines the condition), the closed loops' ``1 - rho`` against their
 eigenvalues' first-order perturbation (:func:`spectral_margin`). A test holds when every condition
 holds, fails when one certainly fails, and is otherwise "not resolved at this scale"
-(:attr:`LevelTest.verdict`, with the deciding margin's rounding).
+(:attr:`LevelTest.verdict`, with the deciding margin's rounding). Near ``gamma*``, where ``X`` grows
+and its GARE is ill-conditioned, the solve ends at its rounding floor and estimates ``X``'s relative
+error (:attr:`LevelTest.gare_floor`); that error widens each margin's rounding by what it can move the
+margin: the curvatures' rounding by ``gare_floor`` times their terms, and the tolerance of ``X >= 0`` by
+``gare_floor`` (as by ``X``'s rounding), so that near ``gamma*`` a curvature within ``X``'s error of
+zero comes out unresolved rather than decided by an inaccurate ``X``.
 
 *A level below ``||D11||``.* The games need ``R2`` positive definite (``gamma > ||D11||`` for state
 feedback, ``gamma > ||Pi D11||`` for full information, :mod:`lqgame.hinf.plant`); below, no
@@ -119,11 +124,15 @@ class LevelTest:
         ``lambda_min(X) / ||X||_2`` (``0`` for ``X = 0``); ``X`` counts as positive semidefinite when it
         is at least ``-(tol + psd_floor)``.
     psd_floor : float or None
-        The rounding of ``X`` relative to ``||X||_2`` (:func:`_psd_floor`).
+        The rounding of ``X`` relative to ``||X||_2`` (:func:`_psd_floor`), plus ``gare_floor``.
     rho_controller, rho_closed_loop : float or None
         Spectral radii of ``A - Bu K`` and ``A - Bu K + Bw L``.
     gare_residual : float or None
         The GARE's relative residual at ``X``.
+    gare_floor : float or None
+        Where the GARE solve ended at its rounding floor, its estimate of ``X``'s relative error
+        (:attr:`lqgame.riccati.GARESolution.floor`); it widens every margin's rounding by what it moves
+        that margin (module notes). None where the solve settled quadratically.
     verdict : str
         ``"holds"`` (``passes``), ``"fails"`` (a condition certainly fails: ``failed`` names the first such)
         or ``"not resolved at this scale"`` (none certainly fails, and ``failed`` has its margin within
@@ -153,6 +162,7 @@ class LevelTest:
     rho_controller: float | None = None
     rho_closed_loop: float | None = None
     gare_residual: float | None = None
+    gare_floor: float | None = None
     verdict: str = FAILS
     rounding: float | None = None
 
@@ -194,13 +204,15 @@ class _Curvatures:
     formed from terms of size ``|| |N|' (|R| + |B'||X||B|) |N| ||`` (``|R|`` counted as
     ``blkdiag(r1 I, r2 I)``, the sizes of the terms ``R1`` and ``R2`` sum), which forming it and its
     eigenvalue solve move by ``gamma_{n+m+2}`` of themselves: that, over the margin's scale, is the
-    margin's rounding. ``X``'s own error is the GARE solve's to certify (:func:`lqgame.solve_gare`); the
-    first-order model that carries it into the margins (:class:`lqgame.assumption.CurvatureRounding`)
-    bounds it by the closed loop's Stein operator, which near ``gamma*`` grows past every margin.
+    margin's rounding. ``X``'s own error, where the GARE solve reports one (``x_error``, relative: the solve
+    ended at its rounding floor, as it does near ``gamma*``), counts like a relative error of ``X``'s
+    entries and adds ``x_error`` times the same terms: near ``gamma*`` that error lies along the direction
+    in which ``X`` grows, and so scales with ``|X|`` as the rounding does.
     """
 
-    def __init__(self, game: LQGame, X: np.ndarray, r1: float, r2: float):
+    def __init__(self, game: LQGame, X: np.ndarray, r1: float, r2: float, x_error: float = 0.0):
         self.game = game
+        self.x_error = x_error
         B1X, B2X = game.B1.T @ X, game.B2.T @ X
         BXB1, BXB2, self.T = B1X @ game.B1, B2X @ game.B2, B2X @ game.B1
         self.E1, self.E2 = game.R1 + BXB1, game.R2 - BXB2
@@ -214,7 +226,7 @@ class _Curvatures:
     def margin(self, C: np.ndarray, scale: float, N: np.ndarray) -> tuple[float, Margin]:
         """``(lambda_min(C), its relative Margin)`` on ``scale``."""
         lam, rel = _relative_min_eig(C, scale)
-        rounding = gamma_k(self.k) * _norm(np.abs(N.T) @ self.terms @ np.abs(N))
+        rounding = (gamma_k(self.k) + self.x_error) * _norm(np.abs(N.T) @ self.terms @ np.abs(N))
         return lam, Margin(rel, rounding / max(scale, np.finfo(float).tiny))
 
     def _column(self, top: np.ndarray, bottom: np.ndarray) -> np.ndarray:
@@ -518,18 +530,19 @@ def level_test(plant: Plant, gamma: float, *, tol: float = PSD_RTOL, information
         )
     X = sol.X
     K, L = hinf_gains(plant, gamma, information, sol.K, sol.L)
-    m, g = _measure(plant, game, X, K, L, (r1, r2), information)
+    m, g = _measure(plant, game, X, K, L, (r1, r2), information, sol.floor or 0.0)
     verdict, failed, margin, reason = _decide(m, g, tol, information, _e2_name(plant))
     return LevelTest(
         gamma=gamma, passes=verdict == HOLDS, failed=failed, reason=reason, information=information,
-        K=K, L=L, X=X, gare_residual=sol.residual, verdict=verdict,
+        K=K, L=L, X=X, gare_residual=sol.residual, gare_floor=sol.floor, verdict=verdict,
         rounding=None if margin is None else float(margin.rounding),
         **{k: float(v) if v is not None else None for k, v in m.items() if k != "n"},
     )  # fmt: skip
 
 
-def _measure(plant: Plant, game: LQGame, X, K, L, r: tuple[float, float], information: str):
-    """The quantities of the test at ``X`` (fields of :class:`LevelTest`) and the margins that decide it."""
+def _measure(plant: Plant, game: LQGame, X, K, L, r: tuple[float, float], information: str, x_error: float):
+    """The quantities of the test at ``X`` (fields of :class:`LevelTest`) and the margins that decide it;
+    ``x_error`` is the GARE solve's estimate of ``X``'s relative error (0 where it settled)."""
     size = float(np.linalg.norm(X, 2))
     A_K = plant.A - plant.Bu @ K
     terms_K = _norm(np.abs(plant.A) + np.abs(plant.Bu) @ np.abs(K))
@@ -540,9 +553,9 @@ def _measure(plant: Plant, game: LQGame, X, K, L, r: tuple[float, float], inform
         "rho_controller": rho_K,
         "rho_closed_loop": rho_cl,
     }
-    m["psd_floor"] = _psd_floor(game, X, A_K + plant.Bw @ L, rho_cl)
+    m["psd_floor"] = _psd_floor(game, X, A_K + plant.Bw @ L, rho_cl) + x_error
     m["n"] = X.shape[0]
-    curv, g = _curvature_fields(_Curvatures(game, X, *r), information)
+    curv, g = _curvature_fields(_Curvatures(game, X, *r, x_error), information)
     m.update(curv)
     g["closed-loop"], g["controller"] = closed, controller
     return m, g

@@ -170,7 +170,10 @@ def coupling(X: np.ndarray, Y: np.ndarray) -> float:
 def _coupling_decision(x: LevelTest, y: LevelTest, gamma: float) -> tuple[float, Margin, str | None]:
     """``(rho(XY)/gamma^2, Margin(1 - that, its rounding), reason unless it holds)``."""
     ratio = coupling(x.X, y.X) / gamma**2
-    rounding = COUPLING_EPS * EPS * x.X.shape[0] * np.linalg.norm(x.X, 2) * np.linalg.norm(y.X, 2) / gamma**2
+    # X's and Y's own errors, where a solve ended at its floor, move rho(XY) by their share of ||X|| ||Y||
+    errors = (x.gare_floor or 0.0) + (y.gare_floor or 0.0)
+    scale = np.linalg.norm(x.X, 2) * np.linalg.norm(y.X, 2) / gamma**2
+    rounding = (COUPLING_EPS * EPS * x.X.shape[0] + errors) * scale
     margin = Margin(1.0 - ratio, float(rounding))
     if margin.verdict == HOLDS:
         return ratio, margin, None

@@ -53,6 +53,18 @@ def bracket(name: str, information: str):
     return optimal_level(systems.load(name), information=information)
 
 
+def assert_certified_bracket(opt) -> None:
+    """The bracket's ends are certain (the test fails at ``gamma_lo`` and holds at ``gamma_hi``), and it
+    is either as narrow as asked or ends at a band of unresolved levels inside it: near ``gamma*`` the
+    GARE's solution is known only to the error its solve reports, which no margin below it can resolve."""
+    assert opt.lo_test is not None and opt.lo_test.verdict == "fails" and opt.hi_test.verdict == "holds"
+    if opt.converged:
+        assert opt.gamma_hi - opt.gamma_lo <= opt.rtol * opt.gamma_hi + opt.atol
+        return
+    inside = [u for u in opt.unresolved if opt.gamma_lo < u.gamma < opt.gamma_hi]
+    assert inside and "the bracket ends where rounding stops resolving" in opt.reason, opt.reason
+
+
 def ab13dd(A, B, C, D) -> float:
     return float(control.linfnorm(control.ss(A, B, C, D, 1.0))[0])
 
@@ -142,7 +154,8 @@ def test_the_full_information_level_is_certified_by_its_controller(name):
     the level is below the state-feedback and the output-feedback levels."""
     plant = systems.load(name)
     full = bracket(name, "full")
-    assert full.converged and full.lo_test.failed in ("gare", "a1", "psd")
+    assert_certified_bracket(full)
+    assert full.lo_test.failed in ("gare", "a1", "psd")
     gamma = 1.1 * full.gamma_hi
     t = level_test(plant, gamma, information="full")
     A, B, C, D = _full_information_loop(plant, gamma, t.X)
@@ -157,10 +170,9 @@ def test_the_full_information_level_is_certified_by_its_controller(name):
 def test_output_feedback_bracket_and_design(name):
     plant = systems.load(name)
     opt = bracket(name, "output")
-    assert opt.converged and opt.information == "output"
-    assert output_level_test(plant, opt.gamma_hi).passes
+    assert_certified_bracket(opt)
+    assert opt.information == "output" and output_level_test(plant, opt.gamma_hi).passes
     assert not opt.lo_test.passes and opt.lo_test.failed in OUTPUT_CONDITIONS
-    assert opt.gamma_hi - opt.gamma_lo <= opt.rtol * opt.gamma_hi + opt.atol
     gamma = 1.1 * opt.gamma_hi
     d = synthesize(plant, gamma, information="output", bracket=opt)
     assert isinstance(d, OutputDesign) and d.controller.A.shape == (plant.n, plant.n)
