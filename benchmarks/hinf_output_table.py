@@ -61,10 +61,23 @@ def _bracket(plant, information: str) -> dict:
     from lqgame.hinf import optimal_level
 
     opt, t = _timed(lambda: optimal_level(plant, information=information))
+    inside = [u for u in opt.unresolved if opt.gamma_lo < u.gamma < opt.gamma_hi]
     return {
         "gamma_lo": opt.gamma_lo, "gamma_hi": opt.gamma_hi, "lo_failed": opt.lo_test.failed,
         "lo_reason": opt.lo_reason, "tests": opt.bracket_tests, "converged": opt.converged, "time": t,
+        "reason": opt.reason, "unresolved_inside": len(inside),
     }  # fmt: skip
+
+
+def _lo_md(b: dict) -> str:
+    """What fails at ``gamma_lo``; for a bracket that ends at an unresolved band, also where."""
+    if b["converged"]:
+        return b["lo_failed"]
+    return f"{b['lo_failed']} at {_g(b['gamma_lo'])}, unresolved between"
+
+
+def _level_md(b: dict) -> str:
+    return f"{_g(b['gamma_hi'])} ({_lo_md(b)})"
 
 
 def _ab13dd(A, B, C, D) -> float:
@@ -199,9 +212,8 @@ def _row_md(r: dict) -> str:
     sb = " / ".join(_sb_cell(r["sb10dd"][str(f)]) for f in SB10DD_LEVELS)
     cells = [
         f"`{r['name']}`", str(r["n"]), f"{r['m_w']}/{r['m_u']}/{r['p']}/{r['p_y']}",
-        f"{_g(r['state']['gamma_hi'])} ({r['state']['lo_failed']})",
-        f"{_g(r['full']['gamma_hi'])} ({r['full']['lo_failed']})",
-        f"**{_g(o['gamma_hi'])}**{below} ({o['lo_failed']}, {o['tests']} tests, {_t(o['time'])})",
+        _level_md(r["state"]), _level_md(r["full"]),
+        f"**{_g(o['gamma_hi'])}**{below} ({_lo_md(o)}, {o['tests']} tests, {_t(o['time'])})",
         f"{_g(d['norm'])}; {_g(d['ab13dd'])}", f"{d['rho']:.6f}", f"{d['condition']:.2g}",
         f"{r['hinfsyn']['factor'] - 1:.0e}", sb, _agreement(r),
     ]  # fmt: skip

@@ -55,7 +55,8 @@ def test_the_table_covers_the_systems_that_meet_the_output_feedback_assumptions(
 def test_the_numbers_keep_the_theorys_order_and_the_certificates(data):
     for r in data["rows"]:
         state, full, output, d = r["state"], r["full"], r["output"], r["design"]
-        assert state["converged"] and full["converged"] and output["converged"], r["name"]
+        for b in (state, full, output):  # as narrow as asked, or ended at a band rounding cannot resolve
+            assert b["converged"] or (b["unresolved_inside"] and "stops resolving" in b["reason"]), r["name"]
         assert full["gamma_lo"] <= output["gamma_hi"] and full["gamma_lo"] <= state["gamma_hi"], r["name"]
         assert d["gamma"] == pytest.approx(1.1 * output["gamma_hi"], rel=1e-15)
         assert d["norm_upper"] < d["gamma"] and d["ab13dd"] < d["gamma"] and d["rho"] < 1, r["name"]
