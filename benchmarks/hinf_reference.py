@@ -52,7 +52,8 @@ def _accepted(game: lqgame.LQGame, X: np.ndarray, who: str) -> SimpleNamespace:
             f"{who}: not a stabilizing solution (spectral radius {rho:.6g}, relative residual {residual:.3g})"
         )
     m1 = game.m1
-    return SimpleNamespace(X=X, K=-F[:m1], L=-F[m1:], residual=residual, spectral_radius=rho)
+    # a direct solve reports no error estimate of its own (lqgame's refinement does: GARESolution.floor)
+    return SimpleNamespace(X=X, K=-F[:m1], L=-F[m1:], residual=residual, spectral_radius=rho, floor=None)
 
 
 def scipy_gare(game: lqgame.LQGame) -> SimpleNamespace:
