@@ -156,10 +156,15 @@ def listing_json() -> dict:
     }
 
 
+#: the mark of a bracket that ends at a band of unresolved levels, wider than the listing's rtol
+WIDE = "*"
+
+
 def _bracket(verdict: dict) -> str:
     if not verdict["holds"]:
         return "-"
-    return f"{verdict['gamma_lo']:.6g} .. {verdict['gamma_hi']:.6g}"
+    wide = "" if verdict["converged"] else f" {WIDE}"
+    return f"{verdict['gamma_lo']:.6g} .. {verdict['gamma_hi']:.6g}{wide}"
 
 
 def _verdict(verdict: dict) -> str:
@@ -185,6 +190,11 @@ def listing_text(data: dict) -> str:
             f"  {r['name']:<6} {r['n']:>4} {r['m_w']:>4} {r['m_u']:>4} {r['p']:>4} {r['p_y']:>4}  "
             f"{_bracket(r['state']):<22} {_bracket(r['output']):<22} "
             f"{_verdict(r['state'])}; {_verdict(r['output'])}"
+        )
+    if any(not r[k].get("converged", True) for r in data["systems"] for k in ("state", "output")):
+        lines.append(
+            f"  {WIDE} the bracket ends at a band of levels that rounding cannot resolve (wider than rtol; "
+            "lqgame hinf NAME says why)"
         )
     lines += [
         f"{len(data['games'])} example games (lqgame solve NAME, lqgame check NAME):",

@@ -78,6 +78,8 @@ def _bracket_json(opt) -> dict:
         "lo_reason": opt.lo_reason,
         "bracket_tests": opt.bracket_tests,
         "rtol": opt.rtol,
+        "bracket_converged": opt.converged,
+        "bracket_reason": opt.reason,
         "unresolved": [{"gamma": t.gamma, "condition": t.failed, "reason": t.reason} for t in opt.unresolved],
     }
 
@@ -131,12 +133,18 @@ def _design_json(design, opt) -> dict:
     return out
 
 
+def _wide(opt) -> list[str]:
+    """The line of a bracket not narrowed to its rtol, with the search's reason (none when it was)."""
+    return [] if opt.converged else [f"  the bracket is wider than rtol: {opt.reason}"]
+
+
 def _summary_output(design, opt) -> str:
     worst = max((v for k, v in design.conditioning.items() if k != "filter"), default=1.0)
     lines = [
         f"output feedback: gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.bracket_tests} level "
         "tests, "
         f"rtol {opt.rtol:g})",
+        *_wide(opt),
         f"  at gamma_lo: {opt.lo_reason}",
         f"design at gamma = {design.gamma:.10g} (central controller): {design.reason}",
         f"  ||T_zw||_inf = {design.hinf_norm:.10g} at theta = {design.norm.peak_frequency:.6g} rad/sample, "
@@ -156,6 +164,7 @@ def _summary_hinf(design, opt) -> str:
     lines = [
         f"gamma* in [{opt.gamma_lo:.10g}, {opt.gamma_hi:.10g}] ({opt.bracket_tests} level tests, "
         f"rtol {opt.rtol:g})",
+        *_wide(opt),
         f"  at gamma_lo: {opt.lo_reason}",
         f"design at gamma = {design.gamma:.10g} ({design.method}): {design.reason}",
         f"  ||T_zw||_inf = {design.hinf_norm:.10g} at theta = {design.norm.peak_frequency:.6g} rad/sample, "
@@ -237,6 +246,8 @@ def run_hinf(args: argparse.Namespace, stdin, progress=None) -> tuple[int, dict,
     )
     code = EXIT_OK if design.converged and opt.converged else EXIT_NOT_CONVERGED
     payload, summary = _design_json(design, opt), _summary_hinf(design, opt)
+    if design.converged and not opt.converged:  # the run's verdict: the design's and the bracket's
+        payload["converged"], payload["reason"] = False, f"the gamma* bracket: {opt.reason}"
     if why_state is not None:
         payload["state_feedback_because"] = why_state
         summary = f"{why_state}\n{summary}"

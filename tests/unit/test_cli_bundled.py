@@ -31,6 +31,21 @@ def test_hinf_takes_a_bundled_system_by_name():
     assert (data["gamma_lo"], data["gamma_hi"]) == optimal_level(systems.load("he1")).bracket
 
 
+def test_a_bracket_left_wider_than_rtol_is_said_and_exits_1():
+    """ac3's output-feedback bracket ends at a band rounding cannot resolve: the summary says so under the
+    bracket, the JSON has the bracket's verdict beside the design's, and the exit code is 1 (not converged)
+    although the design at 1.1 gamma_hi is certified."""
+    code, out, err = run(["hinf", "ac3", "--output-feedback"])
+    assert code == 1 and out.splitlines()[1].startswith("  the bracket is wider than rtol: ")
+    assert err.startswith("lqgame hinf: not converged: the gamma* bracket: ") and "stops resolving" in err
+    data = json.loads(run(["hinf", "ac3", "--output-feedback", "--json"])[1])
+    assert data["bracket_converged"] is False and data["converged"] is False
+    assert data["reason"] == f"the gamma* bracket: {data['bracket_reason']}" and data["unresolved"]
+    code, out, _ = run(["hinf", "he1", "--json"])
+    data = json.loads(out)
+    assert code == 0 and data["bracket_converged"] and data["converged"]
+
+
 def test_a_wrong_kind_of_name_or_an_unknown_one_says_what_exists():
     code, _, err = run(["solve", "he1"])
     assert code == 2 and "he1: a bundled system (a plant), not a game: lqgame hinf he1" in err
@@ -92,6 +107,11 @@ def test_systems_lists_every_system_and_game():
     assert he4["state"]["holds"] and he4["output"]["holds"]
     text = run(["systems"])[1]
     assert "37 bundled systems" in text and "6 example games" in text and "\n  he1 " in text
+    rows = data["systems"]
+    wide = {r["name"] for r in rows for k in ("state", "output") if not r[k].get("converged", True)}
+    for line in text.splitlines()[2:39]:  # a bracket wider than rtol is marked, the others are not
+        assert (" * " in line) == (line.split()[0] in wide), line
+    assert ("\n  * the bracket ends at a band" in text) == bool(wide)
 
 
 def _verdicts(name):
