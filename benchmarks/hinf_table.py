@@ -40,6 +40,7 @@ import numpy as np
 import lqgame
 from lqgame import systems
 from lqgame.hinf import as_plant, optimal_level, standing_assumptions, synthesize
+from lqgame.hinf.optimal import DEFAULT_RTOL as RTOL
 from lqgame.hinf.plant import closed_loop
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -172,8 +173,8 @@ def _leader_cell(runs: dict | None) -> str:
     head = f"{_t(r['time'])}, {r['levels']} level{'s' if r['levels'] != 1 else ''} × {span} it."
     if not r["converged"]:
         return (
-            f"**not converged** at level {r['levels'] - 1} (tol {r['tol']:g}): {its[-1]} it., relative "
-            f"natural gradient {r['last_residual'][-1]:.1e}"
+            f"**not converged** at level {r['levels'] - 1} (tol {r['tol']:g}): {its[-1]} it., estimated "
+            f"relative distance to the equilibrium {r['last_residual'][-1]:.1e}"
         )
     err = f"<br>‖K − K*‖/‖K*‖ = {r['K_error']:.0e}"
     if len(runs) > 1:
@@ -274,7 +275,69 @@ def markdown(rows: list[dict], meta: dict) -> str:
         "|---|--:|--:|--:|---|",
     ]
     lines += [f"| `{r['name']}` | {_agreement(r)} |" for r in rows if "error" not in r]
+    lines += ["", "What the run shows:", "", *_summary([r for r in rows if "error" not in r])]
     return "\n".join(lines) + "\n"
+
+
+def _names(names) -> str:
+    return ", ".join(f"`{n}`" for n in names) or "none"
+
+
+def _span(values) -> str:
+    return f"{min(values)} to {max(values)}"
+
+
+def _summary(rows: list[dict]) -> list[str]:
+    """The table's findings, each number computed from the rows."""
+    by = lambda key: [r["name"] for r in rows if r["lo_failed"] == key]  # noqa: E731
+    near = [r["name"] for r in rows if r["lqr_norm"] <= 1.01 * r["gamma_hi"]]
+    e = {r["name"]: r["exact"] for r in rows}
+    certified = [n for n, x in e.items() if x["converged"] and x["norm_upper"] < 1.1 * _hi(rows, n)]
+    gap = {n: abs(x["ab13dd"] - x["norm"]) / x["norm"] for n, x in e.items()}
+    worst = max(gap, key=gap.get)
+    narrow = sum(r["gamma_hi"] - r["gamma_lo"] <= RTOL * r["gamma_hi"] * (1 + 1e-12) for r in rows)
+    out = [
+        f"- Brackets: {narrow} of {len(rows)} narrowed to rtol {RTOL:g}, with "
+        f"{_span([r['tests'] for r in rows])} level tests; γ_lo fails by "
+        f"(a2) on {len(by('a2'))} systems and by the loss of the stabilizing GARE solution on "
+        f"{_names(by('gare'))}; the LQR controller is within 1 % of γ* on {_names(near)}.",
+        f"- Exact designs at 1.1 γ_hi certified by lqgame's norm: {len(certified)} of {len(rows)}; lqgame's "
+        f"and AB13DD's norms agree to {gap[worst]:.1e} relative at worst (`{worst}`).",
+    ]
+    for method in ("quasi-newton", "natural-gradient"):
+        out.append(_leader_summary(rows, method))
+    both = [r for r in rows if r["scipy"].get("ok")]
+    residuals = [r["scipy"]["residual"] for r in both]
+    out.append(
+        f"- scipy's DARE at 1.1 γ_hi: a stabilizing solution on {len(both)} of {len(rows)} systems, within "
+        f"{max(r['scipy']['rel_diff'] for r in both):.0e} of lqgame's `X` (residuals "
+        f"{min(residuals):.0e} to {max(residuals):.0e}); "
+        f"SLICOT's fails on {_names([r['name'] for r in rows if not r['slicot'].get('ok')])}."
+    )
+    return out
+
+
+LEADER_NAMES = {"quasi-newton": "quasi-Newton", "natural-gradient": "natural-gradient"}
+
+
+def _hi(rows: list[dict], name: str) -> float:
+    return next(r["gamma_hi"] for r in rows if r["name"] == name)
+
+
+def _leader_summary(rows: list[dict], method: str) -> str:
+    """One line per leader: where it reached the exact design, how closely, in how many levels and steps."""
+    runs = {r["name"]: list(r[method].values())[-1] for r in rows if r.get(method)}
+    done = {n: x for n, x in runs.items() if x["converged"]}
+    missed = [f"`{n}` ({x['last_residual'][-1]:.1e})" for n, x in runs.items() if not x["converged"]]
+    its = [i for x in done.values() for i in x["iterations"]]
+    line = (
+        f"- The {LEADER_NAMES[method]} K-leader reaches the exact design on {len(done)} of {len(runs)} "
+        "systems run, within "
+        f"{max(x['K_error'] for x in done.values()):.1e} relative in `K`, in "
+        f"{_span([x['levels'] for x in done.values()])} levels of {_span(its)} iterations"
+    )
+    tail = f"; not converged (estimated distance at the end): {', '.join(missed)}." if missed else "."
+    return line + tail
 
 
 def _norm_notes(rows: list[dict]) -> list[str]:
