@@ -86,17 +86,21 @@ def test_gradients_equal_finite_differences(game, size, data):
         DK, DL = _unit(rng, K.shape), _unit(rng, L.shape)
         fdK = _derivative(lambda P: cost(game, P, L), K, DK, 1, 1e-2 * size_P, noise)
         fdL = _derivative(lambda P: cost(game, K, P), L, DL, 1, 1e-2 * size_P, noise)
-        for (fd, err), exact in ((fdK, float(np.sum(gK * DK))), (fdL, float(np.sum(gL * DL)))):
+        pairs = ((fdK, float(np.sum(gK * DK)), gK), (fdL, float(np.sum(gL * DL)), gL))
+        for (fd, err), exact, g in pairs:
             # the difference quotient's bound (truncation and rounding) and the formula's rounding
             assert abs(fd - exact) <= err + g_error, (fd, err, exact)
-            # sharp: the difference quotients resolve the gradient, to 1e-4, or to what f's accuracy allows (a
-            # difference quotient's best error grows like the noise to the power 2/3)
+            # sharp: the difference quotients resolve the gradient, to 1e-4 of its norm (a unit direction's
+            # derivative can be far smaller, and the quotient's truncation error scales with f's higher
+            # derivatives, not with it), or to what f's accuracy allows (a difference quotient's best error
+            # grows like the noise to the power 2/3)
             relative_noise = noise / max(f0, 1e-300)
             resolution = 1e-4 * max(1.0, np.cbrt(relative_noise / (1e3 * em.EPS)) ** 2)
             if resolution > 1e-2:  # f too inaccurate for a difference quotient to say much (seed 1510828153)
                 event("finite differences: f's accuracy below what resolves the gradient")
                 continue
-            assert err <= resolution * abs(exact) + 100 * (g_error + noise / size_P), (err, exact, resolution)
+            scale = max(abs(exact), float(np.linalg.norm(g)))
+            assert err <= resolution * scale + 100 * (g_error + noise / size_P), (err, exact, resolution)
 
 
 def _derivative(fun, P, E, order, h0, noise):

@@ -87,6 +87,24 @@ def _at_its_floor(game, leader, result):
     return False
 
 
+#: how the reason of a run stopped by an iterative follower at its own rounding floor begins (lqgame.oracles)
+FOLLOWER_FLOOR_STOP = "the follower did not converge at leader iteration"
+
+
+def _follower_at_its_floor(result):
+    """An iterative follower that stops at its rounding floor stops the run, unconverged and saying so.
+
+    The follower's tolerance is ``tol / 100``; a floor just above it is a stop the run reports honestly
+    (``converged`` False with the floor), not a wrong answer. The iterates up to it keep every per-iterate
+    claim (:func:`_check_run`), and the floor must be one that leaves the leader's own accuracy: below
+    ``tol``.
+    """
+    floor = float(result.reason.split("stopped decreasing at ")[1].split(" ")[0])
+    assert "rounding floor" in result.reason and floor < 1e-10, result.reason
+    _event("iterative follower: stopped at its rounding floor, below the leader's tol")
+    return False
+
+
 def _converged_or_slow(game, leader, result, tol=1e-10):
     """Whether ``result`` converged; if not, assert that the theory predicts more iterations than it had.
 
@@ -99,6 +117,8 @@ def _converged_or_slow(game, leader, result, tol=1e-10):
         return True
     if result.reason.startswith(FLOOR_STOP):
         return _at_its_floor(game, leader, result)
+    if result.reason.startswith(FOLLOWER_FLOOR_STOP):
+        return _follower_at_its_floor(result)
     assert result.update == "natural-gradient" and result.reason.startswith("max_iter"), result.reason
     star = result.report.gare
     O = np.linalg.eigvalsh(O_matrix(game, star.X, leader=leader))
