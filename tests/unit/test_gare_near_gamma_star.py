@@ -4,7 +4,7 @@
 solution of norm ``~6e5`` whose equation is so ill-conditioned that Newton's refinement ends at a rounding
 floor of ``~1e-3`` relative. There a solve once missed the fixed acceptance residual ``1e-8`` by rounding
 alone (``1.6e-8`` at ``0.9249632285581032``, ``7.8e-9`` one float lower), and the failure was reported as
-a certified "no stabilizing solution", although the symplectic pencil was ``0.19`` clear of the unit
+a certified "no stabilizing solution", although the symplectic pencil was ``0.22`` clear of the unit
 circle. These tests hold the three parts of the fix: the acceptance takes the rounding of the residual's
 own evaluation, a failed solve with a clear pencil and an invertible ``U1`` is unresolved, and the solve's
 error estimate is honest against a 60-digit reference.
