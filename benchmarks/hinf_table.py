@@ -292,7 +292,9 @@ def _summary(rows: list[dict]) -> list[str]:
     by = lambda key: [r["name"] for r in rows if r["lo_failed"] == key]  # noqa: E731
     near = [r["name"] for r in rows if r["lqr_norm"] <= 1.01 * r["gamma_hi"]]
     e = {r["name"]: r["exact"] for r in rows}
-    certified = [n for n, x in e.items() if x["converged"] and x["norm_upper"] < 1.1 * _hi(rows, n)]
+    certified = [
+        r for r in rows if r["exact"]["converged"] and r["exact"]["norm_upper"] < LEVEL * r["gamma_hi"]
+    ]
     gap = {n: abs(x["ab13dd"] - x["norm"]) / x["norm"] for n, x in e.items()}
     worst = max(gap, key=gap.get)
     narrow = sum(r["gamma_hi"] - r["gamma_lo"] <= RTOL * r["gamma_hi"] * (1 + 1e-12) for r in rows)
@@ -318,10 +320,6 @@ def _summary(rows: list[dict]) -> list[str]:
 
 
 LEADER_NAMES = {"quasi-newton": "quasi-Newton", "natural-gradient": "natural-gradient"}
-
-
-def _hi(rows: list[dict], name: str) -> float:
-    return next(r["gamma_hi"] for r in rows if r["name"] == name)
 
 
 def _leader_summary(rows: list[dict], method: str) -> str:

@@ -626,12 +626,12 @@ def _gare_residual_rounding(
     (:func:`_gare_residual`). Near ``gamma*``, where ``X`` and the gains grow, this is far above the fixed
     :data:`RESIDUAL_RTOL`: a residual below it is then rounding, not evidence against ``X``.
     """
-    A, aX, aB = game.A, np.abs(X), np.abs(B)
+    A, aB = game.A, np.abs(B)
     nrm = np.linalg.norm
     kl = float(nrm(KL, 2))
     t0 = term_magnitude(A.T, X, A) + float(nrm(X) + nrm(game.Q))
-    t1 = 2.0 * kl * float(nrm(aB.T @ aX @ np.abs(A)))
-    t2 = kl**2 * float(nrm(np.abs(R) + aB.T @ aX @ aB) + nrm(R + B.T @ X @ B))
+    t1 = 2.0 * kl * term_magnitude(B.T, X, A)
+    t2 = kl**2 * float(nrm(np.abs(R) + aB.T @ np.abs(X) @ aB) + nrm(R + B.T @ X @ B))
     scale = float(nrm(game.Q) + nrm(A.T @ X @ A) + nrm(X))
     return gamma_k(game.n + B.shape[1] + 2) * (t0 + t1 + t2) / max(scale, np.finfo(float).tiny)
 
