@@ -37,8 +37,9 @@ from .linalg import (
     is_stabilizable,
     max_eig,
     min_eig,
+    norm2_of,
     stein_residual_bound,
-    symmetric_eig_extremes,
+    symmetric_extremes,
     symmetric_norm2,
     symmetrize,
 )
@@ -226,23 +227,8 @@ def _failed(stabilizable: bool, gare: GARESolution | None, reason: str, verdict:
     )
 
 
-def _rel_min_eig(M: np.ndarray, scale: float) -> tuple[float, float]:
-    lam = min_eig(M)
-    return lam, lam / max(scale, np.finfo(float).tiny)
-
-
-def _curvature(base: np.ndarray, E: np.ndarray, T: np.ndarray, scale: float) -> tuple[float | None, float]:
-    """Smallest eigenvalue and relative margin of ``base + T' E^{-1} T`` (``O*`` or ``O^K*``).
-
-    ``(None, -inf)`` when ``E`` is numerically singular, so the curvature is undefined.
-    """
-    try:
-        S = T.T @ np.linalg.solve(E, T)
-    except np.linalg.LinAlgError:
-        return None, -np.inf
-    if not np.all(np.isfinite(S)):
-        return None, -np.inf
-    return _rel_min_eig(symmetrize(base + S), scale + symmetric_norm2(S))
+def _relative(lam: float, scale: float) -> float:
+    return lam / max(scale, np.finfo(float).tiny)
 
 
 class CurvatureRounding:
@@ -288,32 +274,58 @@ class CurvatureRounding:
 
     def margin(self, C: np.ndarray, N: np.ndarray) -> Margin:
         """``lambda_min(C)`` with its rounding, ``C = +-N'GN``."""
-        formation = gamma(self.n + N.shape[0] + 2) * symmetric_norm2(np.abs(N.T) @ self.G_terms @ np.abs(N))
         W = self.B @ N
-        carried = symmetric_norm2(W.T @ self.majorant @ W) if self.majorant is not None else np.inf
-        lo, hi = symmetric_eig_extremes(C)
-        return Margin(lo, formation + carried + gamma(C.shape[0]) * max(-lo, hi, 0.0))
+        parts = [C, np.abs(N.T) @ self.G_terms @ np.abs(N)]
+        if self.majorant is not None:
+            parts.append(W.T @ self.majorant @ W)
+        spectra = symmetric_extremes(parts)  # one eigenvalue call for the three k x k matrices
+        lo, formation = spectra[0][0], gamma(self.n + N.shape[0] + 2) * norm2_of(spectra[1])
+        carried = norm2_of(spectra[2]) if self.majorant is not None else np.inf
+        return Margin(lo, formation + carried + gamma(C.shape[0]) * norm2_of(spectra[0]))
 
 
 def _block(top: np.ndarray, bottom: np.ndarray) -> np.ndarray:
     return np.vstack([top, bottom])
 
 
+def _schur_margin(r: CurvatureRounding, base, E, T, N_of) -> tuple[Margin, np.ndarray] | None:
+    """The margin of the Schur complement ``base + S``, ``S = T' E^{-1} T``, and ``S`` (None where ``E`` is
+    numerically singular or ``S`` overflows, so the curvature is undefined); ``N_of(Z)`` is its block column
+    for ``Z = E^{-1} T``."""
+    try:
+        Z = np.linalg.solve(E, T)
+    except np.linalg.LinAlgError:
+        return None
+    S = T.T @ Z
+    if not np.all(np.isfinite(S)):
+        return None
+    return r.margin(symmetrize(base + S), N_of(Z)), S
+
+
+def _resolved(margin: Margin) -> bool:
+    return margin.verdict != UNRESOLVED
+
+
 def _margins(r: CurvatureRounding, m1: int, m2: int, E1, E2, T) -> dict:
-    """The four curvatures of Assumption 1 as :class:`lqgame.linalg.Margin` (None where undefined)."""
+    """The four curvatures of Assumption 1 as :class:`lqgame.linalg.Margin` (None where undefined), and
+    the Schur complements' added terms ``S_O = T'E1^{-1}T`` and ``S_OK = T E2^{-1} T'``."""
     out = {
         "E1": r.margin(E1, _block(np.eye(m1), np.zeros((m2, m1)))),
         "E2": r.margin(E2, _block(np.zeros((m1, m2)), np.eye(m2))),
-        "O": None,
-        "OK": None,
     }
-    if out["E1"].verdict != UNRESOLVED:
-        Z = np.linalg.solve(E1, T)
-        out["O"] = r.margin(symmetrize(E2 + T.T @ Z), _block(-Z, np.eye(m2)))
-    if out["E2"].verdict != UNRESOLVED:
-        Z = np.linalg.solve(E2, T.T)
-        out["OK"] = r.margin(symmetrize(E1 + T @ Z), _block(np.eye(m1), Z))
+    O = _schur_margin(r, E2, E1, T, lambda Z: _block(-Z, np.eye(m2))) if _resolved(out["E1"]) else None
+    OK = _schur_margin(r, E1, E2, T.T, lambda Z: _block(np.eye(m1), Z)) if _resolved(out["E2"]) else None
+    out["O"], out["S_O"] = O if O is not None else (None, None)
+    out["OK"], out["S_OK"] = OK if OK is not None else (None, None)
     return out
+
+
+def _curvature(margin: Margin | None, S: np.ndarray | None, scale: float) -> tuple[float | None, float]:
+    """Smallest eigenvalue and relative margin of a Schur complement ``base + S`` on ``scale + ||S||_2``
+    (``(None, -inf)`` where it is undefined)."""
+    if margin is None:
+        return None, -np.inf
+    return margin.value, _relative(margin.value, scale + symmetric_norm2(S))
 
 
 def _condition(E: Margin, O: Margin | None, e: float, o: float, s_E: float, s_O: float):
@@ -412,13 +424,13 @@ def curvature_conditions(game: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarr
         return None
     B1XB1, B2XB2, T = products
     E1, E2 = symmetrize(f.R1 + B1XB1), symmetrize(f.R2 - B2XB2)
-    s1 = symmetric_norm2(f.R1) + symmetric_norm2(B1XB1)
-    s2 = symmetric_norm2(f.R2) + symmetric_norm2(B2XB2)
-    E1_min, e1 = _rel_min_eig(E1, s1)
-    E2_min, e2 = _rel_min_eig(E2, s2)
+    s1 = sum(norm2_of(e) for e in symmetric_extremes([f.R1, B1XB1]))
+    s2 = sum(norm2_of(e) for e in symmetric_extremes([f.R2, B2XB2]))
     m = _margins(CurvatureRounding(game, X, K, L), f.m1, f.m2, E1, E2, T)
-    O_min, o = _curvature(E2, E1, T, s2) if m["O"] is not None else (None, -np.inf)
-    OK_min, ok = _curvature(E1, E2, T.T, s1) if m["OK"] is not None else (None, -np.inf)
+    E1_min, E2_min = m["E1"].value, m["E2"].value
+    e1, e2 = _relative(E1_min, s1), _relative(E2_min, s2)
+    O_min, o = _curvature(m["O"], m["S_O"], s2)
+    OK_min, ok = _curvature(m["OK"], m["S_OK"], s1)
     v1, a1_margin, a1_rounding = _condition(m["E1"], m["O"], e1, o, s1, _scale(O_min, o))
     v2, a2_margin, a2_rounding = _condition(m["E2"], m["OK"], e2, ok, s2, _scale(OK_min, ok))
     point, reason = _classify(v1, v2, E1_min, E2_min, a1_margin, a2_margin)

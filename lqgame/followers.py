@@ -42,6 +42,7 @@ from .frame import OTHER, Frame
 from .game import GAME_CONVENTION, LQGame
 from .linalg import (
     eigenvalues,
+    frobenius,
     max_eig,
     min_eig,
     solve_state_lyapunov,
@@ -53,7 +54,7 @@ from .linalg import (
     try_value_lyapunov,
 )
 from .progress import FloorDetector
-from .riccati import scipy_dare, solve_follower_riccati
+from .riccati import follower_riccati, scipy_dare
 
 __all__ = [
     "FOLLOWERS",
@@ -215,8 +216,8 @@ def best_response_distance(E: np.ndarray, U: np.ndarray, M: np.ndarray, L: np.nd
         step = np.linalg.solve(E, U)
     except np.linalg.LinAlgError:
         return np.inf
-    nrm = float(np.linalg.norm(step))
-    scale = float(np.hypot(np.linalg.norm(M - step), np.linalg.norm(L)))
+    nrm = frobenius(step)
+    scale = float(np.hypot(frobenius(M - step), frobenius(L)))
     return nrm / scale if scale > 0 else (0.0 if nrm == 0 else np.inf)
 
 
@@ -296,7 +297,7 @@ def _terms(game: LQGame, A_cl: np.ndarray, X: np.ndarray, M: np.ndarray) -> tupl
     """
     U = game.R1 @ M - game.B1.T @ X @ A_cl
     scale = term_magnitude(game.R1, M) + term_magnitude(game.B1.T, X, A_cl)
-    residual = float(np.linalg.norm(U) / scale) if scale > 0 else 0.0
+    residual = float(frobenius(U) / scale) if scale > 0 else 0.0
     return U, residual
 
 
@@ -596,7 +597,7 @@ def _first_iterate(
 
 
 def _exact_response(game: LQGame, L: np.ndarray, callback, warm_start, spectrum: bool) -> BestResponse:
-    sol = solve_follower_riccati(game, L, warm_start=warm_start, spectrum=spectrum)
+    sol = follower_riccati(game, L, tuple(warm_start), spectrum)
     value = float(np.sum(sol.X * game.Sigma))
     if callback is not None:
         callback(

@@ -25,6 +25,7 @@ their names from it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,9 +36,11 @@ from .errors import AssumptionError
 from .followers import BestResponse
 from .game import LQGame
 from .linalg import (
+    frobenius,
     gamma,
     max_eig,
     min_eig,
+    solve_general,
     solve_positive,
     solve_state_lyapunov,
     symmetric_eig_extremes,
@@ -104,20 +107,19 @@ class LeaderState:
         self.follower_tol = follower_tol
         self.K, self.X, self.value = response.gain, response.X, response.value
         self.A_cl = game.A - game.B1 @ self.K - game.B2 @ L
-        B2X = game.B2.T @ self.X
+        B1X, B2X = game.B1.T @ self.X, game.B2.T @ self.X
         self.V = -(game.R2 @ L) - B2X @ self.A_cl
         # the size of the terms V sums, not of V's two parts: where they cancel (a heavy R2 against a
         # small L, as on COMPleib's H-infinity games) the parts' norms would put V's rounding above tol
         self.scale = term_magnitude(game.R2, L) + term_magnitude(game.B2.T, self.X, self.A_cl)
-        self.O = curvature(game, self.X, B2X)
-        self.O_min, self.O_max = symmetric_eig_extremes(self.O)
-        self._Y = None
-        self.eigenvalues = response.closed_loop_eigenvalues
-        B1X = game.B1.T @ self.X
         # the action Hessian's blocks: the follower's curvature E = R1 + B1'XB1 and the coupling T = B1'XB2;
         # the follower's own residual U = R1 K - B1'X A_cl (zero to rounding for the exact follower)
         self.E, self.T = symmetrize(game.R1 + B1X @ game.B1), B1X @ game.B2
         self.U = game.R1 @ self.K - B1X @ self.A_cl
+        self.O = curvature(game, B2X, self.E, self.T)
+        self.O_min, self.O_max = symmetric_eig_extremes(self.O)
+        self._Y = None
+        self.eigenvalues = response.closed_loop_eigenvalues
 
     def saddle_step(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The saddle point's Newton step ``(dK, dL)`` from this pair (:func:`saddle_newton_step`)."""
@@ -147,7 +149,7 @@ class LeaderState:
     @staticmethod
     def relative(M: np.ndarray, scale: float) -> float:
         """``||M||_F / scale`` (0 for a zero ``M`` at zero scale, inf otherwise)."""
-        nrm = float(np.linalg.norm(M))
+        nrm = frobenius(M)
         return nrm / scale if scale > 0 else (0.0 if nrm == 0 else np.inf)
 
     @property
@@ -182,13 +184,13 @@ def saddle_newton_step(
     ``V``, which ``O^{-1}`` would otherwise amplify by up to ``1/lambda_min(O)``. The model-free loop passes
     its estimates of the same blocks (``G21`` need not be ``G12'`` there).
     """
-    try:
-        own = np.linalg.solve(G11, U)
-        dL = np.linalg.solve(O, V - G21 @ own)
-        dK = -own - np.linalg.solve(G11, G12 @ dL)
+    try:  # one factorization of G11 for both of its solves: G11^{-1} [U, G12]
+        own_coupling = solve_general(G11, np.concatenate((U, G12), axis=1))
+        own, coupling = own_coupling[:, : U.shape[1]], own_coupling[:, U.shape[1] :]
+        dL = solve_general(O, V - G21 @ own)
     except np.linalg.LinAlgError:
         return None
-    return dK, dL
+    return -own - coupling @ dL, dL
 
 
 def equilibrium_distance(dK: np.ndarray, dL: np.ndarray, K_star: np.ndarray, L_star: np.ndarray) -> float:
@@ -202,18 +204,19 @@ def equilibrium_distance(dK: np.ndarray, dL: np.ndarray, K_star: np.ndarray, L_s
     own gain as well, so that a large follower gain does not hide it, and a nearly zero ``L*`` (as with
     ``B2 = 0``) against a fraction of the pair's.
     """
-    return _relative_step(float(np.linalg.norm(dK)), float(np.linalg.norm(dL)), K_star, L_star)
+    return _relative_step(frobenius(dK), frobenius(dL), K_star, L_star)
 
 
 def _relative_step(dK: float, dL: float, K_star: np.ndarray, L_star: np.ndarray) -> float:
     """:func:`equilibrium_distance` from the norms ``dK = ||dK||_F``, ``dL = ||dL||_F`` of a step."""
-    pair = float(np.hypot(np.linalg.norm(K_star), np.linalg.norm(L_star)))
-    own = max(float(np.linalg.norm(L_star)), PLAYER_SCALE_FLOOR * pair)
+    L_norm = frobenius(L_star)
+    pair = math.hypot(frobenius(K_star), L_norm)
+    own = max(L_norm, PLAYER_SCALE_FLOOR * pair)
 
     def ratio(a: float, b: float) -> float:
         return a / b if b > 0 else (0.0 if a == 0 else np.inf)
 
-    return max(ratio(float(np.hypot(dK, dL)), pair), ratio(dL, own))
+    return max(ratio(math.hypot(dK, dL), pair), ratio(dL, own))
 
 
 def distance_rounding(state: LeaderState, K_star: np.ndarray, L_star: np.ndarray) -> float:
@@ -232,8 +235,8 @@ def distance_rounding(state: LeaderState, K_star: np.ndarray, L_star: np.ndarray
     g, K, L, X = state.game, state.K, state.L, np.abs(state.X)
     A_t = np.abs(g.A) + np.abs(g.B1) @ np.abs(K) + np.abs(g.B2) @ np.abs(L)
     k = g.n + g.m1 + g.m2 + 2
-    rho_U = gamma(k) * float(np.linalg.norm(np.abs(g.R1) @ np.abs(K) + np.abs(g.B1.T) @ X @ A_t))
-    rho_V = gamma(k) * float(np.linalg.norm(np.abs(g.R2) @ np.abs(L) + np.abs(g.B2.T) @ X @ A_t))
+    rho_U = gamma(k) * frobenius(np.abs(g.R1) @ np.abs(K) + np.abs(g.B1.T) @ X @ A_t)
+    rho_V = gamma(k) * frobenius(np.abs(g.R2) @ np.abs(L) + np.abs(g.B2.T) @ X @ A_t)
     e = float(np.min(np.abs(np.linalg.eigvalsh(state.E)))) if state.E.size else np.inf
     o = min(abs(state.O_min), abs(state.O_max))
     if not (e > 0 and o > 0):
@@ -491,7 +494,7 @@ def project_onto_omega(
             G = symmetrize(L.T @ game.R2 @ L - M)
             lam, Wl = np.linalg.eigh(Lam + t * G)
             Lam_new = (Wl * np.maximum(lam, 0.0)) @ Wl.T
-            if np.linalg.norm(Lam_new - Lam) <= tol * max(np.linalg.norm(Lam_new), 1.0):
+            if frobenius(Lam_new - Lam) <= tol * max(frobenius(Lam_new), 1.0):
                 Lam = Lam_new
                 break
             Lam = Lam_new

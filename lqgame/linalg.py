@@ -16,6 +16,7 @@ solver as the fallback.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -34,10 +35,14 @@ __all__ = [
     "try_value_lyapunov",
     "schur_bound",
     "solve_symmetric",
+    "solve_general",
+    "frobenius",
     "solve_positive",
     "closed_loop_certificate",
     "symmetric_eig_extremes",
     "symmetric_norm2",
+    "symmetric_extremes",
+    "norm2_of",
     "min_eig",
     "max_eig",
     "is_stabilizable",
@@ -65,10 +70,18 @@ def readonly(a) -> np.ndarray:
     return out
 
 
+def frobenius(M) -> float:
+    """``||M||_F`` of a real array: what ``numpy.linalg.norm(M)`` computes (the same dot of the same entries
+    in the same order, so the same bits), without its dispatch, which costs as much as the dot on the small
+    matrices the leader loop measures at every step."""
+    x = np.asarray(M, dtype=float).ravel(order="K")
+    return math.sqrt(float(x.dot(x)))
+
+
 def relative_error(a, b) -> float:
     """``||a - b||_F / ||b||_F``, or ``||a - b||_F`` where ``b`` is zero (no scale to measure against)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    scale, diff = float(np.linalg.norm(b)), float(np.linalg.norm(a - b))
+    scale, diff = frobenius(b), frobenius(a - b)
     return diff / scale if scale > 0 else diff
 
 
@@ -137,9 +150,7 @@ def _stein_doubling(a: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float] | 
     for _ in range(STEIN_MAX_REFINEMENTS + 1):
         aXa = a @ (X @ a.T)
         R = symmetrize(aXa + q - X)
-        if np.linalg.norm(R) <= STEIN_RESIDUAL_EPS * EPS * (
-            np.linalg.norm(q) + np.linalg.norm(X) + np.linalg.norm(aXa)
-        ):
+        if frobenius(R) <= STEIN_RESIDUAL_EPS * EPS * (frobenius(q) + frobenius(X) + frobenius(aXa)):
             break
         correction = _stein_sum(a, R)
         if correction is None:  # pragma: no cover - the same a was just certified
@@ -318,7 +329,7 @@ def schur_bound(a: np.ndarray) -> float | None:
     P = a
     with np.errstate(over="ignore", invalid="ignore"):
         for j in range(MAX_DOUBLINGS):
-            nrm = float(np.linalg.norm(P))
+            nrm = frobenius(P)
             if nrm < 1.0:
                 return nrm ** (0.5**j)
             if not nrm < DOUBLING_GROWTH:  # also catches NaN
@@ -354,13 +365,33 @@ def solve_symmetric(E: np.ndarray, F: np.ndarray) -> np.ndarray:
     numpy.linalg.LinAlgError
         If ``E`` is exactly singular.
     """
-    if E.shape == (1, 1):
-        if E[0, 0] == 0:
+    return _solve_by(sla.lapack.dsysv, "dsysv", E, F)
+
+
+def solve_general(G: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Solve ``G Z = F`` for a square nonsingular ``G`` (LU with partial pivoting, LAPACK ?gesv).
+
+    What ``numpy.linalg.solve(G, F)`` computes, without its wrapper's type dispatch (the loop's saddle step
+    solves two of these small systems at every iterate); a 1 x 1 ``G`` divides.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If ``G`` is exactly singular.
+    """
+    return _solve_by(sla.lapack.dgesv, "dgesv", G, F)
+
+
+def _solve_by(driver, name: str, G: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """``G Z = F`` by the LAPACK ``driver`` (``dsysv`` or ``dgesv``, which return ``(factor, pivots, Z,
+    info)``); a 1 x 1 ``G`` divides. :class:`numpy.linalg.LinAlgError` where ``G`` is exactly singular."""
+    if G.shape == (1, 1):
+        if G[0, 0] == 0:
             raise np.linalg.LinAlgError("A singular matrix detected.")
-        return F / E
-    _, _, Z, info = sla.lapack.dsysv(E, F)
+        return F / G
+    _, _, Z, info = driver(G, F)
     if info != 0:
-        raise np.linalg.LinAlgError(f"the symmetric system is singular or invalid (LAPACK dsysv info {info})")
+        raise np.linalg.LinAlgError(f"the system is singular or invalid (LAPACK {name} info {info})")
     return Z
 
 
@@ -396,14 +427,29 @@ def symmetric_eig_extremes(M: np.ndarray) -> tuple[float, float]:
     return float(w[0]), float(w[-1])
 
 
+def symmetric_extremes(Ms: list[np.ndarray]) -> list[tuple[float, float]]:
+    """:func:`symmetric_eig_extremes` of each of the matrices ``Ms`` (all of one shape) in one batched
+    eigenvalue call: the same values, bit for bit (LAPACK runs on each matrix alone), with the call's
+    overhead paid once."""
+    if Ms[0].size == 0 or Ms[0].shape == (1, 1):
+        return [symmetric_eig_extremes(M) for M in Ms]
+    w = np.linalg.eigvalsh(np.stack([symmetrize(M) for M in Ms]))
+    return [(float(v[0]), float(v[-1])) for v in w]
+
+
+def norm2_of(extremes: tuple[float, float]) -> float:
+    """``||M||_2`` of a symmetric ``M`` from its extreme eigenvalues ``(lo, hi)``: ``max(-lo, hi, 0)``."""
+    lo, hi = extremes
+    return float(max(-lo, hi, 0.0))
+
+
 def symmetric_norm2(M: np.ndarray) -> float:
     """``||M||_2`` of a symmetric matrix, as the largest eigenvalue modulus of its symmetric part.
 
     Equal to the largest singular value up to rounding (an eigenvalue decomposition of a symmetric
     matrix instead of an SVD; the entry itself for a 1 x 1 matrix).
     """
-    lo, hi = symmetric_eig_extremes(M)
-    return float(max(-lo, hi, 0.0))
+    return norm2_of(symmetric_eig_extremes(M))
 
 
 def min_eig(M: np.ndarray) -> float:
@@ -434,7 +480,7 @@ def stabilizability_margin(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     a = float(np.linalg.norm(A, 2)) if n else 0.0
     B = np.array(B, dtype=float).reshape(n, -1)
     for j in range(B.shape[1]):
-        b = float(np.linalg.norm(B[:, j]))
+        b = frobenius(B[:, j])
         if b > 0 and a > 0:
             B[:, j] *= 2.0 ** round(np.log2(a / b))
     if n == 0:
@@ -569,4 +615,4 @@ def term_magnitude(*factors: np.ndarray) -> float:
     out = np.abs(factors[0])
     for F in factors[1:]:
         out = out @ np.abs(F)
-    return float(np.linalg.norm(out))
+    return frobenius(out)

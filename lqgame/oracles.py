@@ -31,10 +31,10 @@ from .followers import respond
 from .frame import Frame
 from .game import LQGame
 from .leaders import DISTANCE_WORDS, LEADER_UPDATES, LeaderState, distance_rounding, equilibrium_distance
-from .linalg import readonly, trace_rounding
+from .linalg import frobenius, readonly, trace_rounding
 from .loop import ADAPTIVE_MAX, ADAPTIVE_RATIO, LeaderLoop, LoopOptions, StopRun, make_result
 from .results import Iterate, Result
-from .riccati import best_response_gain
+from .riccati import response_gain
 
 __all__ = ["ExactOracle", "run", "ARMIJO", "MAX_HALVINGS"]
 
@@ -74,7 +74,7 @@ class ExactOracle:
         if previous is not None:
             warm = previous.K
             try:  # the follower's Hewer step at the new L from the previous value matrix: one step ahead
-                warm, fallback = best_response_gain(self.work, L, previous.X), previous.K
+                warm, fallback = response_gain(self.work, L, previous.X), previous.K
             except (np.linalg.LinAlgError, ValueError):
                 pass
         response = respond(
@@ -297,7 +297,7 @@ class ExactOracle:
             closed_loop=readonly(state.follower_closed_loop),
             O_min=state.O_min,
             O_max=state.O_max,
-            natural_gradient_norm=2.0 * float(np.linalg.norm(state.V)),
+            natural_gradient_norm=2.0 * frobenius(state.V),
             residual=float(residual),
             step=None if eta is None else float(eta),
             follower_iterations=state.response.iterations,

@@ -194,17 +194,16 @@ def O_matrix(game: LQGame, X: np.ndarray, *, leader: str = "L") -> np.ndarray:
     game = game.folded()
     if leader == "K":
         return O_matrix(game.mirrored(), -X, leader="L")
-    return curvature(game, X, game.B2.T @ X)
+    B1X = game.B1.T @ X
+    return curvature(game, game.B2.T @ X, symmetrize(game.R1 + B1X @ game.B1), B1X @ game.B2)
 
 
-def curvature(game: LQGame, X: np.ndarray, B2X: np.ndarray) -> np.ndarray:
-    """:func:`O_matrix` for the L-leader on a game of the paper's form, given ``B2X = B2'X``.
+def curvature(game: LQGame, B2X: np.ndarray, E: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """:func:`O_matrix` for the L-leader on a game of the paper's form, from ``B2X = B2'X`` and the blocks
+    ``E = R1 + B1'XB1`` and ``T = B1'XB2`` of the action Hessian.
 
-    ``O = R2 - B2'XB2 + T' (R1 + B1'XB1)^{-1} T`` with ``T = B1'XB2``; :class:`NotStabilizingError` if
-    ``R1 + B1'XB1`` is singular.
+    ``O = R2 - B2'XB2 + T' E^{-1} T``; :class:`NotStabilizingError` if ``E`` is singular.
     """
-    E = symmetrize(game.R1 + game.B1.T @ X @ game.B1)
-    T = (B2X @ game.B1).T
     try:
         ET = solve_symmetric(E, T)
     except np.linalg.LinAlgError as exc:

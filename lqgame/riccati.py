@@ -30,6 +30,7 @@ from .linalg import (
     EPS,
     closed_loop_certificate,
     eigenvalues,
+    frobenius,
     is_stabilizable,
     solve_state_lyapunov,
     solve_symmetric,
@@ -86,7 +87,11 @@ def follower_riccati_map(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarr
 
 def best_response_gain(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarray:
     """Gain ``K = (R1 + B1'XB1)^{-1} B1' X (A - B2 L)`` defined by a value matrix ``X`` (user coordinates)."""
-    L, X = game_policy(game, "L", L, "L"), game_square(game, X, "X", "a value matrix")
+    return response_gain(game, game_policy(game, "L", L, "L"), game_square(game, X, "X", "a value matrix"))
+
+
+def response_gain(game: LQGame, L: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """:func:`best_response_gain` of arguments already checked (the leader loop's, every iteration)."""
     std = game.folded()
     _, E, F = _follower_terms(std, game.folded_policy("L", L), X)
     return game.user_policy("K", solve_symmetric(E, F))
@@ -230,9 +235,9 @@ def _sda_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.
                 H_new = symmetrize(H + Ak.T @ (H @ WA))
                 G = symmetrize(G + Ak @ (WG @ Ak.T))
                 Ak = Ak @ WA
-                change = float(np.linalg.norm(H_new - H))
+                change = frobenius(H_new - H)
                 H = H_new
-                size = float(np.linalg.norm(H))
+                size = frobenius(H)
                 if not (np.isfinite(change) and size < SDA_GROWTH):
                     return None
                 if change <= SDA_RTOL * size:
@@ -255,8 +260,8 @@ def _doubling_candidates(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndar
     yield _sda_dare(A, B, Q, R)
     try:
         with np.errstate(over="ignore", invalid="ignore"):
-            G = float(np.linalg.norm(B @ np.linalg.solve(R, B.T)))
-            delta = SDA_SHIFT * max(float(np.linalg.norm(Q)), 1.0 / G if G > 0 else 0.0)
+            G = frobenius(B @ np.linalg.solve(R, B.T))
+            delta = SDA_SHIFT * max(frobenius(Q), 1.0 / G if G > 0 else 0.0)
     except np.linalg.LinAlgError:
         return
     if np.isfinite(delta) and delta > 0:
@@ -321,13 +326,22 @@ def solve_follower_riccati(
     (:meth:`lqgame.LQGame.folded`); ``L`` and the returned ``K`` are in the user's coordinates.
     """
     L = game_policy(game, "L", L, "L")
-    std = game.folded()
     if warm_start is None:
         warm = ()
     elif isinstance(warm_start, np.ndarray):
-        warm = (game.folded_policy("K", game_policy(game, "K", warm_start, "warm_start")),)
+        warm = (game_policy(game, "K", warm_start, "warm_start"),)
     else:
-        warm = tuple(game.folded_policy("K", game_policy(game, "K", K0, "warm_start")) for K0 in warm_start)
+        warm = tuple(game_policy(game, "K", K0, "warm_start") for K0 in warm_start)
+    return follower_riccati(game, L, warm, spectrum, direct)
+
+
+def follower_riccati(
+    game: LQGame, L: np.ndarray, warm: tuple[np.ndarray, ...] = (), spectrum: bool = True, direct: bool = True
+) -> FollowerRiccatiSolution:
+    """:func:`solve_follower_riccati` of arguments already checked (``warm``: the starts, in order; user
+    coordinates), for the leader loop, which calls it every iteration."""
+    std = game.folded()
+    warm = tuple(game.folded_policy("K", K0) for K0 in warm)
     sol = _follower_riccati(std, game.folded_policy("L", L), warm, spectrum, direct)
     return sol if std is game else dataclasses.replace(sol, K=game.user_policy("K", sol.K))
 
@@ -448,16 +462,16 @@ def _solved_to_floor(
     ``||A|| >> ||A_cl||``, this one does not (``docs/findings.md``). At the floor when below
     :data:`STALLED_RESIDUAL_RTOL`.
     """
-    residual = float(np.linalg.norm(A_cl.T @ X @ A_cl + M - X))
-    terms = term_magnitude(A_cl_terms.T, X, A_cl) + M_terms + float(np.linalg.norm(X))
+    residual = frobenius(A_cl.T @ X @ A_cl + M - X)
+    terms = term_magnitude(A_cl_terms.T, X, A_cl) + M_terms + frobenius(X)
     return residual <= STALLED_RESIDUAL_RTOL * terms
 
 
 def _follower_residual(problem: _FollowerProblem, X: np.ndarray) -> float:
     """The follower equation's relative residual ``||Res(X)||_F / (||A_L'XA_L|| + ||Q - L'R2L|| + ||X||)``."""
     AXA = problem.A_L.T @ X @ problem.A_L
-    residual = np.linalg.norm(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
-    scale = float(np.linalg.norm(AXA) + np.linalg.norm(problem.Qt) + np.linalg.norm(X))
+    residual = frobenius(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
+    scale = float(frobenius(AXA) + frobenius(problem.Qt) + frobenius(X))
     return float(residual / max(scale, np.finfo(float).tiny))
 
 
@@ -467,7 +481,7 @@ def _follower_stalled_at_floor(problem: _FollowerProblem, K: np.ndarray, X: np.n
     game = problem.game
     A_cl = problem.A_L - game.B1 @ K
     A_cl_terms = np.abs(game.A) + np.abs(game.B2) @ np.abs(problem.L) + np.abs(game.B1) @ np.abs(K)
-    M_terms = float(np.linalg.norm(problem.Qt)) + term_magnitude(K.T, game.R1, K)
+    M_terms = frobenius(problem.Qt) + term_magnitude(K.T, game.R1, K)
     return _solved_to_floor(A_cl, A_cl_terms, symmetrize(problem.Qt + K.T @ game.R1 @ K), M_terms, X)
 
 
@@ -483,7 +497,7 @@ def _refine_follower(
     for _ in range(max_steps):
         X, K_new, E_min = _hewer_step(problem, K) if first is None else first
         first = None
-        step = float(np.linalg.norm(K_new - K)) / max(float(np.linalg.norm(K_new)), 1.0)
+        step = frobenius(K_new - K) / max(frobenius(K_new), 1.0)
         K = K_new  # X is the value of the previous gain; K_new is the gain of X
         Xs = Xs[-2:] + [X]
         if _settled(step, previous):
@@ -523,8 +537,8 @@ def _floor_estimate(Xs: list[np.ndarray]) -> float:
     error.
     """
     X = Xs[-1]
-    change = max(float(np.linalg.norm(b - a)) for a, b in zip(Xs, Xs[1:]))
-    return 2.0 * change / max(float(np.linalg.norm(X)), np.finfo(float).tiny)
+    change = max(frobenius(b - a) for a, b in zip(Xs, Xs[1:]))
+    return 2.0 * change / max(frobenius(X), np.finfo(float).tiny)
 
 
 # --------------------------------------------------------------------- GARE
@@ -605,8 +619,8 @@ def _gare_residual(game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray) ->
     BXA = B.T @ X @ game.A
     AXA = game.A.T @ X @ game.A
     res = AXA - X + game.Q - BXA.T @ np.linalg.solve(G, BXA)
-    scale = float(np.linalg.norm(game.Q) + np.linalg.norm(AXA) + np.linalg.norm(X))
-    return float(np.linalg.norm(res) / max(scale, np.finfo(float).tiny))
+    scale = float(frobenius(game.Q) + frobenius(AXA) + frobenius(X))
+    return float(frobenius(res) / max(scale, np.finfo(float).tiny))
 
 
 def _gare_residual_rounding(
@@ -659,9 +673,7 @@ def _gare_stalled_at_floor(game: LQGame, B: np.ndarray, KL: np.ndarray, X: np.nd
     (:func:`_solved_to_floor`)."""
     K, L = KL[: game.m1], KL[game.m1 :]
     M = symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
-    M_terms = (
-        float(np.linalg.norm(game.Q)) + term_magnitude(K.T, game.R1, K) + term_magnitude(L.T, game.R2, L)
-    )
+    M_terms = frobenius(game.Q) + term_magnitude(K.T, game.R1, K) + term_magnitude(L.T, game.R2, L)
     A_cl_terms = np.abs(game.A) + np.abs(B) @ np.abs(KL)
     return _solved_to_floor(game.A - B @ KL, A_cl_terms, M, M_terms, X)
 
@@ -853,7 +865,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
             if X is None:
                 raise _RefinementFailed(f"a refined closed loop has spectral radius {rho:.6g}")
             KL_new = gains(X)
-            step = float(np.linalg.norm(KL_new - KL)) / max(float(np.linalg.norm(KL_new)), 1.0)
+            step = frobenius(KL_new - KL) / max(frobenius(KL_new), 1.0)
             KL, Xs = KL_new, Xs[-2:] + [X]
             if _settled(step, previous):
                 settled = True

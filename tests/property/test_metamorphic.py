@@ -166,6 +166,18 @@ def _reached(result, level: float) -> int:
     return next((it.index for it in result.history if it.residual <= level), result.iterations)
 
 
+def _same_outcome(a, b, tol: float = 1e-10) -> bool:
+    """Both runs converged or neither did, unless ``tol`` lies inside the band their distances jitter over
+    at the end: then a run converges where a dip of that noise reaches tol, and which run dips is rounding
+    (two natural-gradient runs jittering between 1e-10 and 3e-8 from iteration 1800 on: one dipped to
+    9.99e-11 at iteration 2874, the lowest of the other in 3000 was 3.5e-10), so the one that did not
+    converge must have come within ten times tol."""
+    if a.converged == b.converged:
+        return True
+    other = b if a.converged else a
+    return min(it.residual for it in other.history) <= 10.0 * tol
+
+
 @budget(60)
 @given(
     leader=st.sampled_from(["L", "K"]),
@@ -226,7 +238,7 @@ def check_scaling(game: LQGame, leader: str, update: str, c: float, P0: np.ndarr
     # Iterations to 100 tol, not to tol: where the residual's rounding floor lies near tol, the run ends
     # when the noise dips below it (same seed: both runs reach 2.5e-8 at iteration 6, then one 2.7e-11,
     # the other 1.3e-10, 1.8e-10, 1.5e-10, 4.1e-11: 7 and 10 iterations)
-    assert a.converged == b.converged and abs(_reached(a, 1e-8) - _reached(b, 1e-8)) <= 2 + a.iterations // 50
+    assert _same_outcome(a, b) and abs(_reached(a, 1e-8) - _reached(b, 1e-8)) <= 2 + a.iterations // 50
     check_same_run(game, scaled, leader, update, a, b, c, _sensitivity(game, leader, update, P0, a))
 
 
