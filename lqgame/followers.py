@@ -29,6 +29,7 @@ every iterate is stabilizing (a by-product of the value equation's solve,
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -45,6 +46,7 @@ from .linalg import (
     frobenius,
     max_eig,
     min_eig,
+    solve_general,
     solve_state_lyapunov,
     spectral_radius,
     symmetric_eig_extremes,
@@ -212,12 +214,24 @@ def best_response_distance(E: np.ndarray, U: np.ndarray, M: np.ndarray, L: np.nd
     pair ``(M*(L), L)`` is what it is measured against. ``inf`` where ``E`` is singular. The model-free
     follower computes the same from its estimates of ``E`` and ``U``.
     """
+    return _correction_distance(_newton_correction(E, U), M, L)
+
+
+def _newton_correction(E: np.ndarray, U: np.ndarray) -> np.ndarray | None:
+    """``E^{-1} U``, Hewer's step as a correction (``M - E^{-1} U`` is the next iterate), or None where ``E``
+    is singular."""
     try:
-        step = np.linalg.solve(E, U)
+        return solve_general(E, U)
     except np.linalg.LinAlgError:
+        return None
+
+
+def _correction_distance(step: np.ndarray | None, M: np.ndarray, L: np.ndarray) -> float:
+    """:func:`best_response_distance` from the correction ``step = E^{-1} U``."""
+    if step is None:
         return np.inf
     nrm = frobenius(step)
-    scale = float(np.hypot(frobenius(M - step), frobenius(L)))
+    scale = math.hypot(frobenius(M - step), frobenius(L))
     return nrm / scale if scale > 0 else (0.0 if nrm == 0 else np.inf)
 
 
@@ -364,15 +378,20 @@ class _Iteration:
     value: float = 0.0
     E: np.ndarray | None = None  # R1 + B1'X B1 at the current iterate
     E_max: float = 0.0
+    correction: np.ndarray | None = None  # E^{-1} U at the current iterate (the stopping test's)
     lam_sigma: float = 0.0  # lambda_min(Sigma), for the gradient follower's slope test
     eta_try: float | None = None  # the gradient follower's next first trial step
     Y_next: np.ndarray | None = None  # the state matrix of an accepted trial, when the line search formed it
 
 
 def _quasi_newton_update(problem: _Problem, it: _Iteration, step_rule: str):
-    """Hewer's step ``M = (R1 + B1'XB1)^{-1} B1'X A_L``: ``(M_new, None, 0.5)``."""
-    # numpy's solve: an m1 x m1 system, where scipy's checks cost several times the solve
-    return np.linalg.solve(it.E, problem.game.B1.T @ it.ev.X @ problem.A_L), None, 0.5
+    """Hewer's step ``M_new = (R1 + B1'XB1)^{-1} B1'X A_L = M - E^{-1} U``: ``(M_new, None, 0.5)``.
+
+    In the correction form, from the ``E^{-1} U`` the stopping test solved for (one solve an iteration).
+    """
+    if it.correction is None:
+        raise np.linalg.LinAlgError("R1 + B1'XB1 is singular")
+    return it.M - it.correction, None, 0.5
 
 
 def _natural_gradient_update(problem: _Problem, it: _Iteration, step_rule: str):
@@ -492,7 +511,8 @@ def _policy_iteration(
     while True:
         it.value = float(np.sum(it.ev.X * game.Sigma))
         it.E, it.E_max = _curvature(game, it.ev.X, method, i)
-        residual = best_response_distance(it.E, it.ev.U, it.M, problem.L)
+        it.correction = _newton_correction(it.E, it.ev.U)
+        residual = _correction_distance(it.correction, it.M, problem.L)
         if callback is not None:
             callback(
                 FollowerIterate(
