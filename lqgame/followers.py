@@ -46,6 +46,7 @@ from .linalg import (
     frobenius,
     max_eig,
     min_eig,
+    ratio,
     solve_general,
     solve_state_lyapunov,
     spectral_radius,
@@ -230,9 +231,7 @@ def _correction_distance(step: np.ndarray | None, M: np.ndarray, L: np.ndarray) 
     """:func:`best_response_distance` from the correction ``step = E^{-1} U``."""
     if step is None:
         return np.inf
-    nrm = frobenius(step)
-    scale = math.hypot(frobenius(M - step), frobenius(L))
-    return nrm / scale if scale > 0 else (0.0 if nrm == 0 else np.inf)
+    return ratio(frobenius(step), math.hypot(frobenius(M - step), frobenius(L)))
 
 
 #: :func:`stabilizing_gain` moves the eigenvalues of modulus at least this and leaves the others
@@ -311,7 +310,7 @@ def _terms(game: LQGame, A_cl: np.ndarray, X: np.ndarray, M: np.ndarray) -> tupl
     """
     U = game.R1 @ M - game.B1.T @ X @ A_cl
     scale = term_magnitude(game.R1, M) + term_magnitude(game.B1.T, X, A_cl)
-    residual = float(frobenius(U) / scale) if scale > 0 else 0.0
+    residual = frobenius(U) / scale if scale > 0 else 0.0
     return U, residual
 
 

@@ -40,6 +40,7 @@ from .linalg import (
     gamma,
     max_eig,
     min_eig,
+    ratio,
     solve_general,
     solve_positive,
     solve_state_lyapunov,
@@ -149,8 +150,7 @@ class LeaderState:
     @staticmethod
     def relative(M: np.ndarray, scale: float) -> float:
         """``||M||_F / scale`` (0 for a zero ``M`` at zero scale, inf otherwise)."""
-        nrm = frobenius(M)
-        return nrm / scale if scale > 0 else (0.0 if nrm == 0 else np.inf)
+        return ratio(frobenius(M), scale)
 
     @property
     def natural_residual(self) -> float:
@@ -212,10 +212,6 @@ def _relative_step(dK: float, dL: float, K_star: np.ndarray, L_star: np.ndarray)
     L_norm = frobenius(L_star)
     pair = math.hypot(frobenius(K_star), L_norm)
     own = max(L_norm, PLAYER_SCALE_FLOOR * pair)
-
-    def ratio(a: float, b: float) -> float:
-        return a / b if b > 0 else (0.0 if a == 0 else np.inf)
-
     return max(ratio(math.hypot(dK, dL), pair), ratio(dL, own))
 
 

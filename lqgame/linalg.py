@@ -37,6 +37,7 @@ __all__ = [
     "solve_symmetric",
     "solve_general",
     "frobenius",
+    "ratio",
     "solve_positive",
     "closed_loop_certificate",
     "symmetric_eig_extremes",
@@ -76,6 +77,12 @@ def frobenius(M) -> float:
     matrices the leader loop measures at every step."""
     x = np.asarray(M, dtype=float).ravel(order="K")
     return math.sqrt(float(x.dot(x)))
+
+
+def ratio(size: float, scale: float) -> float:
+    """``size / scale`` for a nonnegative ``size``: 0 for nothing measured against nothing, inf for something
+    measured against a zero scale."""
+    return size / scale if scale > 0 else (0.0 if size == 0 else np.inf)
 
 
 def relative_error(a, b) -> float:
@@ -371,8 +378,9 @@ def solve_symmetric(E: np.ndarray, F: np.ndarray) -> np.ndarray:
 def solve_general(G: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Solve ``G Z = F`` for a square nonsingular ``G`` (LU with partial pivoting, LAPACK ?gesv).
 
-    What ``numpy.linalg.solve(G, F)`` computes, without its wrapper's type dispatch (the loop's saddle step
-    solves two of these small systems at every iterate); a 1 x 1 ``G`` divides.
+    The LU solve ``numpy.linalg.solve(G, F)`` makes (here by scipy's LAPACK), without its wrapper's type
+    dispatch (the loop's saddle step solves two of these small systems at every iterate); a 1 x 1 ``G``
+    divides.
 
     Raises
     ------

@@ -471,8 +471,8 @@ def _follower_residual(problem: _FollowerProblem, X: np.ndarray) -> float:
     """The follower equation's relative residual ``||Res(X)||_F / (||A_L'XA_L|| + ||Q - L'R2L|| + ||X||)``."""
     AXA = problem.A_L.T @ X @ problem.A_L
     residual = frobenius(_follower_map_terms(problem.game, problem.A_L, problem.Qt, X, AXA))
-    scale = float(frobenius(AXA) + frobenius(problem.Qt) + frobenius(X))
-    return float(residual / max(scale, np.finfo(float).tiny))
+    scale = frobenius(AXA) + frobenius(problem.Qt) + frobenius(X)
+    return residual / max(scale, np.finfo(float).tiny)
 
 
 def _follower_stalled_at_floor(problem: _FollowerProblem, K: np.ndarray, X: np.ndarray) -> bool:
@@ -619,8 +619,8 @@ def _gare_residual(game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray) ->
     BXA = B.T @ X @ game.A
     AXA = game.A.T @ X @ game.A
     res = AXA - X + game.Q - BXA.T @ np.linalg.solve(G, BXA)
-    scale = float(frobenius(game.Q) + frobenius(AXA) + frobenius(X))
-    return float(frobenius(res) / max(scale, np.finfo(float).tiny))
+    scale = frobenius(game.Q) + frobenius(AXA) + frobenius(X)
+    return frobenius(res) / max(scale, np.finfo(float).tiny)
 
 
 def _gare_residual_rounding(
