@@ -40,7 +40,6 @@ from .linalg import (
     norm2_of,
     stein_residual_bound,
     symmetric_extremes,
-    symmetric_norm2,
     symmetrize,
 )
 from .riccati import GARESolution, solve_gare
@@ -272,26 +271,59 @@ class CurvatureRounding:
         # one solve for the four margins: they read the same error of X* in different directions
         self.majorant = congruence_majorant(self.A_cl, self.residual)
 
-    def margin(self, C: np.ndarray, N: np.ndarray) -> Margin:
-        """``lambda_min(C)`` with its rounding, ``C = +-N'GN``."""
+    def parts(self, C: np.ndarray, N: np.ndarray) -> list[np.ndarray]:
+        """The k x k matrices whose extremes give ``lambda_min(C)`` and its rounding, ``C = +-N'GN``.
+
+        ``C``, ``|N|'(|R| + |B|'|X*||B|)|N|`` and, where the closed loop is stable, ``W'ZW`` with ``W = BN``.
+        """
         W = self.B @ N
         parts = [C, np.abs(N.T) @ self.G_terms @ np.abs(N)]
         if self.majorant is not None:
             parts.append(W.T @ self.majorant @ W)
-        spectra = symmetric_extremes(parts)  # one eigenvalue call for the three k x k matrices
-        lo, formation = spectra[0][0], gamma(self.n + N.shape[0] + 2) * norm2_of(spectra[1])
+        return parts
+
+    def input_parts(self, C: np.ndarray, inputs: slice) -> list[np.ndarray]:
+        """:meth:`parts` of ``E1`` or ``-E2``, whose ``N`` selects one player's ``inputs`` of ``[B1 B2]``.
+
+        A block of the terms and ``B_i'ZB_i``: what the products with that ``N`` return, without them.
+        """
+        parts = [C, self.G_terms[inputs, inputs]]
+        if self.majorant is not None:
+            B_i = np.ascontiguousarray(self.B[:, inputs])  # laid out as B N is: the same product, bit for bit
+            parts.append(B_i.T @ self.majorant @ B_i)
+        return parts
+
+    def margin(self, spectra: list[tuple[float, float]], k: int) -> Margin:
+        """``lambda_min(C)`` of a k x k ``C`` with its rounding, from the extremes of :meth:`parts`."""
+        lo, formation = spectra[0][0], gamma(self.n + self.B.shape[1] + 2) * norm2_of(spectra[1])
         carried = norm2_of(spectra[2]) if self.majorant is not None else np.inf
-        return Margin(lo, formation + carried + gamma(C.shape[0]) * norm2_of(spectra[0]))
+        return Margin(lo, formation + carried + gamma(k) * norm2_of(spectra[0]))
+
+
+def _extremes_by_size(groups: list[list[np.ndarray]]) -> list[list[tuple[float, float]]]:
+    """:func:`lqgame.linalg.symmetric_extremes` of each group of matrices, in one eigenvalue call for all the
+    matrices of one size (LAPACK solves each alone: the values do not depend on the batch)."""
+    out: list = [None] * len(groups)
+    sizes: dict[int, list[int]] = {}
+    for i, group in enumerate(groups):
+        sizes.setdefault(group[0].shape[0], []).append(i)
+    for members in sizes.values():
+        spectra = symmetric_extremes([M for i in members for M in groups[i]])
+        for i in members:
+            out[i], spectra = spectra[: len(groups[i])], spectra[len(groups[i]) :]
+    return out
 
 
 def _block(top: np.ndarray, bottom: np.ndarray) -> np.ndarray:
     return np.vstack([top, bottom])
 
 
-def _schur_margin(r: CurvatureRounding, base, E, T, N_of) -> tuple[Margin, np.ndarray] | None:
-    """The margin of the Schur complement ``base + S``, ``S = T' E^{-1} T``, and ``S`` (None where ``E`` is
-    numerically singular or ``S`` overflows, so the curvature is undefined); ``N_of(Z)`` is its block column
-    for ``Z = E^{-1} T``."""
+def _schur_parts(r: CurvatureRounding, base, E, T, N_of) -> list[np.ndarray] | None:
+    """:meth:`CurvatureRounding.parts` of the Schur complement ``C = base + S`` and then ``S = T' E^{-1} T``.
+
+    None where ``E`` is numerically singular or ``S`` overflows, so the curvature is undefined; ``N_of(Z)``
+    is the complement's block column for ``Z = E^{-1} T``.
+    """
     try:
         Z = np.linalg.solve(E, T)
     except np.linalg.LinAlgError:
@@ -299,33 +331,47 @@ def _schur_margin(r: CurvatureRounding, base, E, T, N_of) -> tuple[Margin, np.nd
     S = T.T @ Z
     if not np.all(np.isfinite(S)):
         return None
-    return r.margin(symmetrize(base + S), N_of(Z)), S
+    return [*r.parts(symmetrize(base + S), N_of(Z)), S]
 
 
 def _resolved(margin: Margin) -> bool:
     return margin.verdict != UNRESOLVED
 
 
-def _margins(r: CurvatureRounding, m1: int, m2: int, E1, E2, T) -> dict:
-    """The four curvatures of Assumption 1 as :class:`lqgame.linalg.Margin` (None where undefined), and
-    the Schur complements' added terms ``S_O = T'E1^{-1}T`` and ``S_OK = T E2^{-1} T'``."""
-    out = {
-        "E1": r.margin(E1, _block(np.eye(m1), np.zeros((m2, m1)))),
-        "E2": r.margin(E2, _block(np.zeros((m1, m2)), np.eye(m2))),
-    }
-    O = _schur_margin(r, E2, E1, T, lambda Z: _block(-Z, np.eye(m2))) if _resolved(out["E1"]) else None
-    OK = _schur_margin(r, E1, E2, T.T, lambda Z: _block(np.eye(m1), Z)) if _resolved(out["E2"]) else None
-    out["O"], out["S_O"] = O if O is not None else (None, None)
-    out["OK"], out["S_OK"] = OK if OK is not None else (None, None)
+def _margins(r: CurvatureRounding, f: LQGame, products) -> dict:
+    """The four curvatures of Assumption 1 as :class:`lqgame.linalg.Margin` (None where undefined).
+
+    Also the scales ``s1 = ||R1|| + ||B1'X*B1||``, ``s2 = ||R2|| + ||B2'X*B2||`` and the norms of the Schur
+    complements' added terms ``S_O = T'E1^{-1}T``, ``S_OK = T E2^{-1} T'``. The eigenvalue problems run in
+    two rounds of batched calls: ``O`` and ``O^K`` are formed only where ``E1`` and ``E2`` are resolved.
+    """
+    m1, m2 = f.m1, f.m2
+    B1XB1, B2XB2, T = products
+    E1, E2 = symmetrize(f.R1 + B1XB1), symmetrize(f.R2 - B2XB2)
+    one, two = _extremes_by_size(
+        [[f.R1, B1XB1, *r.input_parts(E1, slice(0, m1))], [f.R2, B2XB2, *r.input_parts(E2, slice(m1, None))]]
+    )
+    out = {"s1": norm2_of(one[0]) + norm2_of(one[1]), "s2": norm2_of(two[0]) + norm2_of(two[1])}
+    out["E1"], out["E2"] = r.margin(one[2:], m1), r.margin(two[2:], m2)
+    O = _schur_parts(r, E2, E1, T, lambda Z: _block(-Z, np.eye(m2))) if _resolved(out["E1"]) else None
+    OK = _schur_parts(r, E1, E2, T.T, lambda Z: _block(np.eye(m1), Z)) if _resolved(out["E2"]) else None
+    defined = [p for p in (O, OK) if p is not None]
+    spectra = iter(_extremes_by_size(defined))
+    for name, parts, k in (("O", O, m2), ("OK", OK, m1)):
+        if parts is None:
+            out[name], out["S_" + name] = None, None
+            continue
+        s = next(spectra)
+        out[name], out["S_" + name] = r.margin(s[:-1], k), norm2_of(s[-1])
     return out
 
 
-def _curvature(margin: Margin | None, S: np.ndarray | None, scale: float) -> tuple[float | None, float]:
+def _curvature(margin: Margin | None, S_norm: float | None, scale: float) -> tuple[float | None, float]:
     """Smallest eigenvalue and relative margin of a Schur complement ``base + S`` on ``scale + ||S||_2``
     (``(None, -inf)`` where it is undefined)."""
     if margin is None:
         return None, -np.inf
-    return margin.value, _relative(margin.value, scale + symmetric_norm2(S))
+    return margin.value, _relative(margin.value, scale + S_norm)
 
 
 def _condition(E: Margin, O: Margin | None, e: float, o: float, s_E: float, s_O: float):
@@ -422,11 +468,8 @@ def curvature_conditions(game: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarr
         products = (f.B1.T @ X @ f.B1, f.B2.T @ X @ f.B2, f.B1.T @ X @ f.B2)
     if not all(np.all(np.isfinite(P)) for P in products):
         return None
-    B1XB1, B2XB2, T = products
-    E1, E2 = symmetrize(f.R1 + B1XB1), symmetrize(f.R2 - B2XB2)
-    s1 = sum(norm2_of(e) for e in symmetric_extremes([f.R1, B1XB1]))
-    s2 = sum(norm2_of(e) for e in symmetric_extremes([f.R2, B2XB2]))
-    m = _margins(CurvatureRounding(game, X, K, L), f.m1, f.m2, E1, E2, T)
+    m = _margins(CurvatureRounding(game, X, K, L), f, products)
+    s1, s2 = m["s1"], m["s2"]
     E1_min, E2_min = m["E1"].value, m["E2"].value
     e1, e2 = _relative(E1_min, s1), _relative(E2_min, s2)
     O_min, o = _curvature(m["O"], m["S_O"], s2)

@@ -25,6 +25,7 @@ their names from it.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -91,7 +92,7 @@ class LeaderState:
     K, X, value : the follower's gain, the value matrix and ``f(K, L)``.
     A_cl : ``A - B1 K - B2 L``.
     V : ``-R2 L - B2' X A_cl``; ``scale`` is ``|| |R2| |L| ||_F + || |B2'| |X| |A_cl| ||_F``, the size
-        of the terms ``V`` sums (:func:`lqgame.linalg.term_magnitude`).
+        of the terms ``V`` sums (:func:`lqgame.linalg.term_magnitude`), computed on first use.
     O, O_min, O_max : ``O`` at ``X`` and its extreme eigenvalues.
     eigenvalues : the closed loop's eigenvalues when the follower computed them, else None.
     """
@@ -110,9 +111,6 @@ class LeaderState:
         self.A_cl = game.A - game.B1 @ self.K - game.B2 @ L
         B1X, B2X = game.B1.T @ self.X, game.B2.T @ self.X
         self.V = -(game.R2 @ L) - B2X @ self.A_cl
-        # the size of the terms V sums, not of V's two parts: where they cancel (a heavy R2 against a
-        # small L, as on COMPleib's H-infinity games) the parts' norms would put V's rounding above tol
-        self.scale = term_magnitude(game.R2, L) + term_magnitude(game.B2.T, self.X, self.A_cl)
         # the action Hessian's blocks: the follower's curvature E = R1 + B1'XB1 and the coupling T = B1'XB2;
         # the follower's own residual U = R1 K - B1'X A_cl (zero to rounding for the exact follower)
         self.E, self.T = symmetrize(game.R1 + B1X @ game.B1), B1X @ game.B2
@@ -130,6 +128,16 @@ class LeaderState:
     def follower_closed_loop(self) -> np.ndarray:
         """The closed loop formed as the follower forms it, ``(A - B2 L) - B1 K`` (bitwise eigenvalues)."""
         return (self.game.A - self.game.B2 @ self.L) - self.game.B1 @ self.K
+
+    @functools.cached_property
+    def scale(self) -> float:
+        """``|| |R2| |L| ||_F + || |B2'| |X| |A_cl| ||_F``: the size of the terms ``V`` sums.
+
+        Not the size of ``V``'s two parts: where they cancel (a heavy ``R2`` against a small ``L``, as on
+        COMPleib's H-infinity games) the parts' norms would put ``V``'s rounding above tol.
+        """
+        g = self.game
+        return term_magnitude(g.R2, self.L) + term_magnitude(g.B2.T, self.X, self.A_cl)
 
     @property
     def Y(self) -> np.ndarray:

@@ -420,8 +420,9 @@ def _hewer_step(problem: _FollowerProblem, K: np.ndarray) -> tuple[np.ndarray, n
     E = game.R1 + BXB  # symmetric: R1 is
     if E.shape[0] == 1:  # one input: no eigenvalue decomposition needed
         E_min, BXB_norm = float(E[0, 0]), abs(float(BXB[0, 0]))
-    else:  # ||B1'XB1||_2 of the symmetric m1 x m1 matrix
-        E_min, BXB_norm = float(np.linalg.eigvalsh(E)[0]), float(np.max(np.abs(np.linalg.eigvalsh(BXB))))
+    else:  # and ||B1'XB1||_2 of the symmetric m1 x m1 matrix, both spectra from one LAPACK call
+        spectra = np.linalg.eigvalsh(np.stack((E, BXB)))
+        E_min, BXB_norm = float(spectra[0, 0]), float(np.max(np.abs(spectra[1])))
     if not E_min > 1e3 * EPS * (problem.R1_norm + BXB_norm):
         raise NotStabilizingError(
             "{curvature} is not positive definite at an iterate of the refinement, so neither at the "
