@@ -52,7 +52,6 @@ from .linalg import (
     spectral_radius,
     symmetric_eig_extremes,
     symmetrize,
-    term_magnitude,
     trace_rounding,
     try_value_lyapunov,
 )
@@ -172,14 +171,14 @@ class BestResponse:
 class Evaluation(NamedTuple):
     """A follower gain ``M`` evaluated at a fixed leader policy (see :func:`evaluate_gain`).
 
-    ``X`` and ``U`` are None when ``M`` is not stabilizing; ``rho`` is then the spectral
-    radius (``>= 1``), otherwise an upper bound below 1 on it.
+    ``U = R1 M - B1'X A_cl`` is the follower's own residual, half its natural gradient (zero at the best
+    response). ``X`` and ``U`` are None when ``M`` is not stabilizing; ``rho`` is then the spectral radius
+    (``>= 1``), otherwise an upper bound below 1 on it.
     """
 
     A_cl: np.ndarray
     X: np.ndarray | None
     U: np.ndarray | None
-    residual: float
     rho: float
 
     @property
@@ -302,16 +301,9 @@ def stabilizing_gain(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return M
 
 
-def _terms(game: LQGame, A_cl: np.ndarray, X: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, float]:
-    """``U = R1 M - B1'X A_cl`` and its relative residual ``||U|| / (|| |R1||M| || + || |B1'||X||A_cl| ||)``.
-
-    The scale is the size of the terms ``U`` sums (:func:`lqgame.linalg.term_magnitude`), so that the
-    residual's rounding floor is a few ``eps`` however the game is scaled.
-    """
-    U = game.R1 @ M - game.B1.T @ X @ A_cl
-    scale = term_magnitude(game.R1, M) + term_magnitude(game.B1.T, X, A_cl)
-    residual = frobenius(U) / scale if scale > 0 else 0.0
-    return U, residual
+def _own_residual(game: LQGame, A_cl: np.ndarray, X: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """``U = R1 M - B1'X A_cl``, the follower's residual at the gain ``M`` with value matrix ``X``."""
+    return game.R1 @ M - game.B1.T @ X @ A_cl
 
 
 def _evaluate(problem: _Problem, M: np.ndarray) -> Evaluation:
@@ -324,19 +316,18 @@ def _evaluate(problem: _Problem, M: np.ndarray) -> Evaluation:
     A_cl = problem.A_L - game.B1 @ M
     X, rho = try_value_lyapunov(A_cl, symmetrize(problem.Qt + M.T @ game.R1 @ M))
     if X is None:
-        return Evaluation(A_cl, None, None, np.inf, rho)
-    U, residual = _terms(game, A_cl, X, M)
-    return Evaluation(A_cl, X, U, residual, rho)
+        return Evaluation(A_cl, None, None, rho)
+    return Evaluation(A_cl, X, _own_residual(game, A_cl, X, M), rho)
 
 
 def evaluate_gain(game: LQGame, L: np.ndarray, M: np.ndarray) -> Evaluation:
-    """Player 1's gain ``M`` against ``L``: its value equation and the stopping residual.
+    """Player 1's gain ``M`` against ``L``: its value equation and its residual.
 
     ``X = A_cl' X A_cl + Q - L'R2L + M'R1M`` with ``A_cl = A - B2 L - B1 M``.
 
-    Returns the closed loop, ``X``, ``U = R1 M - B1'X A_cl`` and the relative residual
-    ``||U||_F / (||R1 M||_F + ||B1'X A_cl||_F)`` (:class:`Evaluation`; ``X`` None when
-    ``A_cl`` is not Schur).
+    Returns the closed loop, ``X``, ``U = R1 M - B1'X A_cl`` and a bound on the spectral radius
+    (:class:`Evaluation`; ``X`` None when ``A_cl`` is not Schur). The policy iterations stop on the
+    distance ``||E^{-1}U||`` of :func:`best_response_distance`, not on ``U`` itself.
     """
     std = game.folded()
     return _evaluate(_problem(std, game.folded_policy("L", L)), game.folded_policy("K", M))
@@ -595,7 +586,7 @@ def _first_iterate(
             raise InvalidOptionError(f"warm_start: expected shape {(game.m1, game.n)}; found {M0.shape}")
         if warm_X is not None:
             A_cl = problem.A_L - game.B1 @ M0
-            first = Evaluation(A_cl, warm_X, *_terms(game, A_cl, warm_X, M0), None)
+            first = Evaluation(A_cl, warm_X, _own_residual(game, A_cl, warm_X, M0), None)
         else:
             first = _evaluate(problem, M0)
         if first.X is None and fallback_start is not None:

@@ -30,6 +30,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .linalg import frobenius
+
 __all__ = ["FloorDetector", "WINDOW"]
 
 #: iterations over which the residual must have stopped decreasing and the policy stopped drifting
@@ -85,7 +87,7 @@ class FloorDetector:
         """
         self.count += 1
         if self.policies:
-            self.steps.append(float(np.linalg.norm(policy - self.policies[-1])))
+            self.steps.append(frobenius(policy - self.policies[-1]))
             self.value_moves.append(abs(value - self.value) / max(rounding, np.finfo(float).tiny))
         self.policies.append(np.array(policy, dtype=float))
         self.value = value
@@ -96,7 +98,7 @@ class FloorDetector:
         r = sorted_halves(self.residuals)
         if r[1] < PROGRESS * r[0]:
             return False
-        drift = float(np.linalg.norm(self.policies[-1] - self.policies[0]))
+        drift = frobenius(self.policies[-1] - self.policies[0])
         if drift > DRIFT * sum(self.steps):
             return False
         if max(self.value_moves) <= VALUE_ROUNDING:
