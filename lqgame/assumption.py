@@ -36,9 +36,10 @@ from .linalg import (
     gamma,
     is_stabilizable,
     max_eig,
-    min_eig,
     norm2_of,
+    solve_general,
     stein_residual_bound,
+    symmetric_eig_extremes,
     symmetric_extremes,
     symmetrize,
 )
@@ -78,13 +79,17 @@ def side_tolerance(
     ``START_RTOL`` the comparison can resolve no more. Where a Riccati solve ended at its rounding floor,
     its own estimate of its relative error (``floor`` of :class:`lqgame.riccati.GARESolution` and of
     :class:`lqgame.riccati.FollowerRiccatiSolution`) enters too: ``floors`` are those of ``X_0`` and
-    ``X*`` (None where a solve settled quadratically), and their errors add.
+    ``X*`` (None where a solve settled quadratically), and their errors add. The norms are 2-norms of
+    symmetric matrices, read from their extreme eigenvalues.
     """
     rtol = START_RTOL
     if Y_star is not None and Sigma is not None:
-        rtol = max(rtol, 100 * EPS * float(np.linalg.norm(Y_star, 2)) / float(min_eig(Sigma)))
+        X_ext, Y_ext, Sigma_ext = symmetric_extremes([X_star, Y_star, Sigma])  # all n x n: one call
+        rtol = max(rtol, 100 * EPS * norm2_of(Y_ext) / Sigma_ext[0])
+    else:
+        X_ext = symmetric_eig_extremes(X_star)
     rtol = max(rtol, sum(f for f in floors if f is not None))
-    return rtol * max(float(np.linalg.norm(X_star, 2)), 1.0)
+    return rtol * max(norm2_of(X_ext), 1.0)
 
 
 @dataclass(frozen=True)
@@ -325,7 +330,7 @@ def _schur_parts(r: CurvatureRounding, base, E, T, N_of) -> list[np.ndarray] | N
     is the complement's block column for ``Z = E^{-1} T``.
     """
     try:
-        Z = np.linalg.solve(E, T)
+        Z = solve_general(E, T)
     except np.linalg.LinAlgError:
         return None
     S = T.T @ Z

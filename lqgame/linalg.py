@@ -320,8 +320,9 @@ def solve_state_lyapunov(A_cl: np.ndarray, Sigma: np.ndarray) -> np.ndarray:
     return _solve_stein(A_cl, Sigma)
 
 
-#: up to this dimension an eigenvalue decomposition is cheaper than the squarings of :func:`schur_bound`
-EIG_CERTIFICATE_MAX_N = 24
+#: up to this dimension an eigenvalue decomposition costs no more than the squarings of :func:`schur_bound`
+#: (``docs/performance.md``)
+EIG_CERTIFICATE_MAX_N = 4
 
 
 def schur_bound(a: np.ndarray) -> float | None:
@@ -441,7 +442,8 @@ def symmetric_extremes(Ms: list[np.ndarray]) -> list[tuple[float, float]]:
     overhead paid once."""
     if Ms[0].size == 0 or Ms[0].shape == (1, 1):
         return [symmetric_eig_extremes(M) for M in Ms]
-    w = np.linalg.eigvalsh(np.stack([symmetrize(M) for M in Ms]))
+    S = np.stack(Ms)
+    w = np.linalg.eigvalsh(0.5 * (S + S.transpose(0, 2, 1)))  # :func:`symmetrize` of each, in two operations
     return [(float(v[0]), float(v[-1])) for v in w]
 
 
@@ -595,9 +597,14 @@ def congruence_majorant(A_cl: np.ndarray, E: np.ndarray) -> np.ndarray | None:
     """
     diag = np.diag(E)
     s = 1.0 / np.sqrt(np.maximum(diag, np.finfo(float).tiny * max(float(diag.max()), 1.0)))
-    d = (E @ s) / s
+    D = np.diag((E @ s) / s)
+    # the doubling without the residual check of :func:`_stein_doubling`: its rounding, about ``growth^2 eps``
+    # of ``Z``, is immaterial to a bound on a first-order error
+    out = _stein_sum(A_cl.T, D)
+    if out is not None:
+        return out[0]
     try:
-        return solve_value_lyapunov(A_cl, np.diag(d))
+        return _solve_stein_bartels_stewart(A_cl.T, D)
     except NotStabilizingError:
         return None
 

@@ -32,8 +32,10 @@ from .linalg import (
     eigenvalues,
     frobenius,
     is_stabilizable,
+    solve_general,
     solve_state_lyapunov,
     solve_symmetric,
+    symmetric_eig_extremes,
     symmetrize,
     term_magnitude,
     try_value_lyapunov,
@@ -228,9 +230,10 @@ def _sda_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.
             Ak = np.array(A, dtype=float)
             eye = np.eye(n)
             for _ in range(SDA_MAX_STEPS):
-                # the inverse and two products: LAPACK's triangular solves with 2n right-hand sides run at a
-                # fraction of the speed of a product (getrs with 120 columns: 89 us at n = 60, a product 7 us)
-                W_inv = np.linalg.inv(eye + G @ H)
+                # the inverse (numpy.linalg.inv's LU solve with the identity, without its wrapper) and two
+                # products: LAPACK's triangular solves with 2n right-hand sides run at a fraction of the speed
+                # of a product (getrs with 120 columns: 89 us at n = 60, a product 7 us)
+                W_inv = solve_general(eye + G @ H, eye)
                 WA, WG = W_inv @ Ak, W_inv @ G
                 H_new = symmetrize(H + Ak.T @ (H @ WA))
                 G = symmetrize(G + Ak @ (WG @ Ak.T))
@@ -385,7 +388,7 @@ class _FollowerProblem:
         self.game, self.L = game, L
         self.A_L = game.A - game.B2 @ L
         self.Qt = symmetrize(game.Q - L.T @ game.R2 @ L)
-        self.R1_norm = float(np.linalg.eigvalsh(game.R1)[-1])  # ||R1||_2 (R1 is positive definite)
+        self.R1_norm = symmetric_eig_extremes(game.R1)[1]  # ||R1||_2 (R1 is positive definite)
 
 
 def _gain_of(problem: _FollowerProblem, X0: np.ndarray) -> np.ndarray:
@@ -619,7 +622,7 @@ def _gare_residual(game: LQGame, B: np.ndarray, R: np.ndarray, X: np.ndarray) ->
     G = R + B.T @ X @ B
     BXA = B.T @ X @ game.A
     AXA = game.A.T @ X @ game.A
-    res = AXA - X + game.Q - BXA.T @ np.linalg.solve(G, BXA)
+    res = AXA - X + game.Q - BXA.T @ solve_general(G, BXA)
     scale = frobenius(game.Q) + frobenius(AXA) + frobenius(X)
     return frobenius(res) / max(scale, np.finfo(float).tiny)
 
@@ -851,7 +854,7 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
     m1 = game.m1
 
     def gains(X):
-        return np.linalg.solve(symmetrize(R + B.T @ X @ B), B.T @ X @ game.A)
+        return solve_general(symmetrize(R + B.T @ X @ B), B.T @ X @ game.A)
 
     try:
         if not np.all(np.isfinite(X0)):

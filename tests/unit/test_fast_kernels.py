@@ -117,6 +117,48 @@ def test_state_equation_uses_the_same_kernel():
     assert rel(A @ Y @ A.T + np.eye(9), Y) < 1e-13
 
 
+@pytest.mark.parametrize("n", [1, 2, 5, 10, 30])
+def test_the_direct_lu_solve_is_numpys_to_its_backward_error(n):
+    """``solve_general`` (LAPACK's ``?gesv``, a 1 x 1 system divided) against ``numpy.linalg.solve`` and
+    ``inv``: two LU solves with partial pivoting differ by at most their backward errors, about
+    ``gamma_n |L||U|``, magnified by ``||G^{-1}||``: ``gamma_{4n} cond(G)`` times the pivot growth
+    ``|| |L||U| || / ||G||`` of the factorization."""
+    rng = np.random.default_rng(11 + n)
+    G, F = rng.standard_normal((n, n)), rng.standard_normal((n, 3))
+    reference = np.linalg.solve(G, F)
+    _, L, U = sla.lu(G)
+    growth = np.linalg.norm(np.abs(L) @ np.abs(U), 2) / np.linalg.norm(G, 2)
+    bound = em.gamma(4 * n) * np.linalg.cond(G) * growth
+    assert rel(la.solve_general(G, F), reference) <= bound
+    assert rel(la.solve_general(G, np.eye(n)), np.linalg.inv(G)) <= bound
+    with pytest.raises(np.linalg.LinAlgError):
+        la.solve_general(np.zeros((n, n)), F)
+
+
+def test_closed_loop_certificate_squares_above_the_eigenvalue_size():
+    rng = np.random.default_rng(4)
+    n = la.EIG_CERTIFICATE_MAX_N + 3
+    A = _stable(rng, n, 0.95, nonnormal=0.3)
+    rho = float(np.max(np.abs(np.linalg.eigvals(A))))
+    eig, bound = la.closed_loop_certificate(A, spectrum=False)
+    assert eig is None and rho <= bound < 1.0  # a certificate, not the spectrum
+    eig, r = la.closed_loop_certificate(A, spectrum=True)
+    assert eig.shape == (n,) and r == pytest.approx(rho, rel=1e-12)
+    small = _stable(rng, la.EIG_CERTIFICATE_MAX_N, 0.95)
+    assert la.closed_loop_certificate(small, spectrum=False)[0] is not None  # cheaper by eigenvalues
+    unstable = np.diag(np.r_[1.2, np.full(n - 1, 0.5)])
+    eig, r = la.closed_loop_certificate(unstable, spectrum=False)
+    assert eig is not None and r == pytest.approx(1.2)  # no certificate: the eigenvalues decide
+
+
+def test_a_run_certified_by_squaring_still_reports_its_spectra():
+    game = random_game(n=la.EIG_CERTIFICATE_MAX_N + 2, m1=2, m2=1, seed=3)
+    result = lqgame.solve(game)
+    assert result.converged
+    for it in result.history:  # computed when read, from the closed loop the follower certified
+        assert it.closed_loop_eigenvalues.shape == (game.n,) and it.spectral_radius < 1.0
+
+
 @pytest.mark.parametrize("kind", ["nash", "a1-only", "a2-only"])
 def test_doubling_dare_matches_scipy_on_the_gare(kind):
     g = random_game(2, 15, 3, 2, assumption=kind)
