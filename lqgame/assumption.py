@@ -38,12 +38,11 @@ from .linalg import (
     max_eig,
     norm2_of,
     solve_general,
-    stein_residual_bound,
     symmetric_eig_extremes,
     symmetric_extremes,
     symmetrize,
 )
-from .riccati import GARESolution, solve_gare
+from .riccati import GARESolution, gare_and_majorant, value_residual_bound
 from .threads import blas_threads
 
 __all__ = [
@@ -51,6 +50,7 @@ __all__ = [
     "assumption_report",
     "curvature_conditions",
     "CurvatureRounding",
+    "error_majorant",
     "START_RTOL",
     "side_gap",
     "side_tolerance",
@@ -252,29 +252,19 @@ class CurvatureRounding:
     - ``gamma_k ||C||_2``: the eigenvalue solve's backward error.
 
     Beside terms of ``4.6e10`` (``A = diag(1e5, 0.5)``) a margin ``O* = 1.87`` has rounding about ``1e-5``:
-    resolved, although it is ``2e-11`` of those terms.
+    resolved, although it is ``2e-11`` of those terms. ``majorant`` is that ``Z`` (:func:`error_majorant`;
+    None where the closed loop is not stable, and then no margin is resolved).
     """
 
-    def __init__(self, user: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarray):
+    def __init__(self, user: LQGame, X: np.ndarray, majorant: np.ndarray | None):
         game = user.folded()
         B = np.hstack([game.B1, game.B2])
-        KL = np.vstack([user.folded_policy("K", K), user.folded_policy("L", L)])
-        K, L = KL[: game.m1], KL[game.m1 :]
         absR = np.zeros((B.shape[1],) * 2)
         absR[: game.m1, : game.m1], absR[game.m1 :, game.m1 :] = np.abs(game.R1), np.abs(game.R2)
         self.B, self.n = B, game.n
         self.G_terms = absR + np.abs(B.T) @ np.abs(X) @ np.abs(B)
-        self.A_cl = game.A - B @ KL
-        M = symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
-        M_terms = (
-            np.abs(game.Q)
-            + np.abs(K.T) @ np.abs(game.R1) @ np.abs(K)
-            + np.abs(L.T) @ np.abs(game.R2) @ np.abs(L)
-        )
-        A_terms = np.abs(game.A) + np.abs(B) @ np.abs(KL)
-        self.residual = stein_residual_bound(self.A_cl, A_terms, M, M_terms, X)
-        # one solve for the four margins: they read the same error of X* in different directions
-        self.majorant = congruence_majorant(self.A_cl, self.residual)
+        # one majorant for the four margins: they read the same error of X* in different directions
+        self.majorant = majorant
 
     def parts(self, C: np.ndarray, N: np.ndarray) -> list[np.ndarray]:
         """The k x k matrices whose extremes give ``lambda_min(C)`` and its rounding, ``C = +-N'GN``.
@@ -444,13 +434,13 @@ def _report(game: LQGame) -> AssumptionReport:
     """:func:`assumption_report` under the BLAS thread limit."""
     user, game = game, game.folded()
     try:
-        gare = solve_gare(user)
+        gare, majorant = gare_and_majorant(user)
     except AssumptionError as exc:
         stabilizable = is_stabilizable(game.A, np.hstack([game.B1, game.B2]))
         why = str(exc) if stabilizable else "(A, [B1 B2]) is not stabilizable; " + str(exc)
         return _failed(stabilizable, None, why, UNRESOLVED if isinstance(exc, UnresolvedError) else FAILS)
     # the GARE's closed loop A - B1K* - B2L* is Schur (certified by its solve): a stabilizing pair exists
-    conditions = curvature_conditions(user, gare.X, gare.K, gare.L)
+    conditions = _curvature_conditions(user, gare.X, majorant)
     if conditions is None:
         return _failed(
             True,
@@ -461,19 +451,35 @@ def _report(game: LQGame) -> AssumptionReport:
     return AssumptionReport(stabilizable=True, has_stabilizing_solution=True, gare=gare, **conditions)
 
 
+def error_majorant(game: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarray) -> np.ndarray | None:
+    """The :func:`lqgame.linalg.congruence_majorant` of the error of a value matrix ``X`` with GARE gains
+    ``K``, ``L`` (user coordinates), from the bound :func:`lqgame.riccati.value_residual_bound` on its
+    residual (folded game); None where the closed loop is not stable."""
+    f = game.folded()
+    KL = np.vstack([game.folded_policy("K", K), game.folded_policy("L", L)])
+    A_cl, E = value_residual_bound(f, X, KL)
+    return congruence_majorant(A_cl, E)
+
+
 def curvature_conditions(game: LQGame, X: np.ndarray, K: np.ndarray, L: np.ndarray) -> dict | None:
     """Conditions (a1) and (a2) at a value matrix ``X`` whose GARE gains are ``K``, ``L`` (user coordinates).
 
     The fields of :class:`AssumptionReport` from ``E1_min`` on (margins, verdicts against their rounding,
     point, leaders, reason), on the folded game; None where the products ``B'XB`` overflow. Used by
-    :func:`assumption_report` at the GARE's solution and by :func:`lqgame.random_game` at a designed one.
+    :func:`assumption_report` at the GARE's solution (with the majorant its solve summed) and by
+    :func:`lqgame.random_game` at a designed one.
     """
+    return _curvature_conditions(game, X, error_majorant(game, X, K, L))
+
+
+def _curvature_conditions(game: LQGame, X: np.ndarray, majorant: np.ndarray | None) -> dict | None:
+    """:func:`curvature_conditions` with the :func:`error_majorant` of ``X`` given."""
     f = game.folded()
     with np.errstate(over="ignore", invalid="ignore"):
         products = (f.B1.T @ X @ f.B1, f.B2.T @ X @ f.B2, f.B1.T @ X @ f.B2)
     if not all(np.all(np.isfinite(P)) for P in products):
         return None
-    m = _margins(CurvatureRounding(game, X, K, L), f, products)
+    m = _margins(CurvatureRounding(game, X, majorant), f, products)
     s1, s2 = m["s1"], m["s2"]
     E1_min, E2_min = m["E1"].value, m["E2"].value
     e1, e2 = _relative(E1_min, s1), _relative(E2_min, s2)

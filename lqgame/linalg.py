@@ -56,6 +56,7 @@ __all__ = [
     "combined_verdict",
     "stein_residual_bound",
     "congruence_majorant",
+    "state_matrix_and_majorant",
     "trace_rounding",
     "term_magnitude",
     "EPS",
@@ -151,9 +152,14 @@ def _stein_doubling(a: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float] | 
     out = _stein_sum(a, q)
     if out is None:
         return None
-    X, rho, growth = out
+    X, rho, growth, _ = out
+    return _checked_sum(a, q, X, growth), rho
+
+
+def _checked_sum(a: np.ndarray, q: np.ndarray, X: np.ndarray, growth: float) -> np.ndarray:
+    """The doubling's sum ``X`` of ``X = a X a' + q`` with the residual check of :func:`_stein_doubling`."""
     if growth < STEIN_CHECK_GROWTH:
-        return X, rho
+        return X
     for _ in range(STEIN_MAX_REFINEMENTS + 1):
         aXa = a @ (X @ a.T)
         R = symmetrize(aXa + q - X)
@@ -163,10 +169,12 @@ def _stein_doubling(a: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float] | 
         if correction is None:  # pragma: no cover - the same a was just certified
             break
         X = symmetrize(X + correction[0])
-    return X, rho
+    return X
 
 
-def _stein_sum(a: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float, float] | None:
+def _stein_sum(
+    a: np.ndarray, q: np.ndarray, dual: np.ndarray | None = None
+) -> tuple[np.ndarray, float, float, np.ndarray | None] | None:
     """Squared Smith iteration for ``X = a X a' + q``, with a certificate that ``a`` is Schur.
 
     With ``P_j = a^(2^j)`` the partial sums ``X_{j+1} = X_j + P_j X_j P_j'`` hold the
@@ -176,17 +184,21 @@ def _stein_sum(a: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float, float] 
     products a step (against one Schur factorization for Bartels-Stewart), about
     ``log2(36 / -log rho)`` steps. ``||P_j||_F < 1`` proves ``rho(a) < 1``
     (``rho(a)^(2^j) = rho(P_j) <= ||P_j||``), so a converged sum certifies that the
-    series, i.e. the solution, exists.
+    series, i.e. the solution, exists. With ``dual``, the same powers also sum the transposed
+    equation ``Z = a' Z a + dual`` (``Z_{j+1} = Z_j + P_j' Z_j P_j``, the same tail bound): two
+    products a step more instead of three for a second solve; ``X`` is computed as without it.
 
     Returns
     -------
-    (X, rho_bound, growth) or None
-        The symmetric solution, the bound ``||P_j||_F^(1/2^j) >= rho(a)`` (below 1) and
-        ``max_j ||P_j||_F``, or None when no certificate came within :data:`MAX_DOUBLINGS` squarings or a
-        power grew beyond :data:`DOUBLING_GROWTH` (``a`` unstable, on the edge, or
-        with a huge transient); the caller then decides with the eigenvalues.
+    (X, rho_bound, growth, Z) or None
+        The symmetric solution, the bound ``||P_j||_F^(1/2^j) >= rho(a)`` (below 1),
+        ``max_j ||P_j||_F`` and the dual's symmetric solution (None without ``dual``), or None when no
+        certificate came within :data:`MAX_DOUBLINGS` squarings or a power grew beyond
+        :data:`DOUBLING_GROWTH` (``a`` unstable, on the edge, or with a huge transient); the caller then
+        decides with the eigenvalues.
     """
     X = np.array(q, dtype=float)  # a copy: updated in place
+    Z = None if dual is None else np.array(dual, dtype=float)
     P = a
     peak = 0.0  # max_j ||P_j||_F^2
     # squared norms (vdot) throughout: a Frobenius norm call costs as much as a product on small matrices
@@ -199,14 +211,16 @@ def _stein_sum(a: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, float, float] 
             if nrm2 <= DOUBLING_TAIL:  # the tail P X P' is already negligible
                 break
             X += P @ X @ P.T
+            if Z is not None:
+                Z += P.T @ Z @ P
             if nrm2 * nrm2 <= DOUBLING_TAIL:
                 break
             P = P @ P
         else:
             return None
-        if not np.isfinite(X).all():
+        if not (np.isfinite(X).all() and (Z is None or np.isfinite(Z).all())):
             return None
-    return symmetrize(X), nrm2 ** (0.5 ** (j + 1)), peak**0.5
+    return symmetrize(X), nrm2 ** (0.5 ** (j + 1)), peak**0.5, None if Z is None else symmetrize(Z)
 
 
 def _solve_stein_bartels_stewart(a: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -595,18 +609,46 @@ def congruence_majorant(A_cl: np.ndarray, E: np.ndarray) -> np.ndarray | None:
     when ``X`` is badly scaled. ``s_i = E_ii^{-1/2}`` makes ``d`` about ``n diag(E)`` where ``E`` is
     dominated by its diagonal's geometric means. None where ``A_cl`` is not stable.
     """
-    diag = np.diag(E)
-    s = 1.0 / np.sqrt(np.maximum(diag, np.finfo(float).tiny * max(float(diag.max()), 1.0)))
-    D = np.diag((E @ s) / s)
+    D = _majorant_weights(E)
     # the doubling without the residual check of :func:`_stein_doubling`: its rounding, about ``growth^2 eps``
     # of ``Z``, is immaterial to a bound on a first-order error
     out = _stein_sum(A_cl.T, D)
     if out is not None:
         return out[0]
+    return _majorant_by_bartels_stewart(A_cl, D)
+
+
+def _majorant_weights(E: np.ndarray) -> np.ndarray:
+    """``diag(d)``, ``d_i = (E s)_i / s_i`` with ``s_i = E_ii^{-1/2}``: the right side of
+    :func:`congruence_majorant`'s equation."""
+    diag = np.diag(E)
+    s = 1.0 / np.sqrt(np.maximum(diag, np.finfo(float).tiny * max(float(diag.max()), 1.0)))
+    return np.diag((E @ s) / s)
+
+
+def _majorant_by_bartels_stewart(A_cl: np.ndarray, D: np.ndarray) -> np.ndarray | None:
     try:
         return _solve_stein_bartels_stewart(A_cl.T, D)
     except NotStabilizingError:
         return None
+
+
+def state_matrix_and_majorant(
+    A_cl: np.ndarray, Sigma: np.ndarray, E: np.ndarray
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """``Y = A_cl Y A_cl' + Sigma`` and :func:`congruence_majorant` ``(A_cl, E)`` from one set of squarings.
+
+    ``Y`` is :func:`solve_state_lyapunov`'s, bit for bit (its residual checked as there); the majorant
+    ``Z = A_cl' Z A_cl + diag(d)`` is summed from the same powers of ``A_cl`` (:func:`_stein_sum`'s
+    ``dual``), a third fewer products than its own solve. Where the doubling gives no certificate, each
+    is solved as alone.
+    """
+    D = _majorant_weights(E)
+    out = _stein_sum(A_cl, Sigma, dual=D)
+    if out is None:
+        return solve_state_lyapunov(A_cl, Sigma), _majorant_by_bartels_stewart(A_cl, D)
+    Y, _, growth, Z = out
+    return _checked_sum(A_cl, Sigma, Y, growth), Z
 
 
 def trace_rounding(X: np.ndarray, Sigma: np.ndarray) -> float:

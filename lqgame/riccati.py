@@ -35,6 +35,8 @@ from .linalg import (
     solve_general,
     solve_state_lyapunov,
     solve_symmetric,
+    state_matrix_and_majorant,
+    stein_residual_bound,
     symmetric_eig_extremes,
     symmetrize,
     term_magnitude,
@@ -49,6 +51,8 @@ __all__ = [
     "solve_follower_riccati",
     "GARESolution",
     "solve_gare",
+    "gare_and_majorant",
+    "value_residual_bound",
     "gare_residual",
     "scipy_dare",
 ]
@@ -806,16 +810,44 @@ def solve_gare(game: LQGame) -> GARESolution:
     >>> s.residual < 1e-12, s.spectral_radius < 1
     (True, True)
     """
+    return gare_and_majorant(game, majorant=False)[0]
+
+
+def gare_and_majorant(game: LQGame, majorant: bool = True) -> tuple[GARESolution, np.ndarray | None]:
+    """:func:`solve_gare` and, with ``majorant``, the :func:`lqgame.linalg.congruence_majorant` ``Z`` of the
+    error of ``X`` (folded game; None without ``majorant`` or where the closed loop is not stable).
+
+    ``|v' dX v| <= v' Z v`` to first order for the error ``dX`` that the rounding of the GARE's residual
+    at ``X`` carries (:func:`value_residual_bound`): what :class:`lqgame.assumption.CurvatureRounding` reads.
+    ``Z`` and the state matrix ``Y`` are summed from the same powers of the closed loop
+    (:func:`lqgame.linalg.state_matrix_and_majorant`; ``Y`` is the same as without it).
+    """
     std = game.folded()
     with blas_threads(game.n):
-        sol = _gare(std)
+        sol, Z = _gare(std, majorant)
     if std is game:
-        return sol
-    return dataclasses.replace(sol, K=game.user_policy("K", sol.K), L=game.user_policy("L", sol.L))
+        return sol, Z
+    return dataclasses.replace(sol, K=game.user_policy("K", sol.K), L=game.user_policy("L", sol.L)), Z
 
 
-def _gare(game: LQGame) -> GARESolution:
-    """:func:`solve_gare` on a game of the paper's form."""
+def value_residual_bound(game: LQGame, X: np.ndarray, KL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(A_cl, E)``: the closed loop ``A - B1K - B2L`` of the gains ``KL = [K; L]`` and the entrywise bound
+    :func:`lqgame.linalg.stein_residual_bound` on the residual of ``X = A_cl' X A_cl + M`` at ``X``,
+    ``M = Q + K'R1K - L'R2L`` (a game of the paper's form). At the GARE's gains of ``X`` that residual is
+    the Riccati residual."""
+    B = np.hstack([game.B1, game.B2])
+    K, L = KL[: game.m1], KL[game.m1 :]
+    A_cl = game.A - B @ KL
+    M = symmetrize(game.Q + K.T @ game.R1 @ K - L.T @ game.R2 @ L)
+    M_terms = (
+        np.abs(game.Q) + np.abs(K.T) @ np.abs(game.R1) @ np.abs(K) + np.abs(L.T) @ np.abs(game.R2) @ np.abs(L)
+    )
+    A_terms = np.abs(game.A) + np.abs(B) @ np.abs(KL)
+    return A_cl, stein_residual_bound(A_cl, A_terms, M, M_terms, X)
+
+
+def _gare(game: LQGame, majorant: bool) -> tuple[GARESolution, np.ndarray | None]:
+    """:func:`gare_and_majorant` on a game of the paper's form."""
     B, R = _stacked(game)
     out = None
     for X0 in _doubling_candidates(game.A, B, game.Q, R):
@@ -832,18 +864,23 @@ def _gare(game: LQGame) -> GARESolution:
         except (np.linalg.LinAlgError, ValueError, _RefinementFailed) as exc:
             raise _no_solution(game, str(exc)) from None
     X, KL, A_cl, eig, rho, residual, floor = out
+    if majorant:
+        Y, Z = state_matrix_and_majorant(A_cl, game.Sigma, value_residual_bound(game, X, KL)[1])
+    else:
+        Y, Z = solve_state_lyapunov(A_cl, game.Sigma), None
     m1 = game.m1
-    return GARESolution(
+    sol = GARESolution(
         X=X,
         K=KL[:m1],
         L=KL[m1:],
-        Y=solve_state_lyapunov(A_cl, game.Sigma),
+        Y=Y,
         value=float(np.sum(X * game.Sigma)),
         closed_loop_eigenvalues=eig,
         spectral_radius=rho,
         residual=residual,
         floor=floor,
     )
+    return sol, Z
 
 
 def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):

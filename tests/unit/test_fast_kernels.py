@@ -65,6 +65,32 @@ def test_radius_too_close_to_one_falls_back_to_bartels_stewart():
     assert X[0, 0] == pytest.approx(1.0 / (1.0 - (1.0 - 1e-10) ** 2), rel=1e-4)
 
 
+@pytest.mark.parametrize("nonnormal", [0.0, 3.0])  # the second checks and refines Y's sum
+def test_state_matrix_and_majorant_share_the_squarings(nonnormal):
+    """``Y`` is ``solve_state_lyapunov``'s bit for bit; ``Z`` sums the terms of ``congruence_majorant``'s
+    own doubling with other roundings: each of at most ``J`` updates ``P'ZP`` errs by ``gamma_{2n}`` times
+    its terms, at most ``peak^2 ||Z||`` with ``peak = max_j ||A^(2^j)||_F``."""
+    rng = np.random.default_rng(8)
+    A = _stable(rng, 10, 0.95, nonnormal=nonnormal)
+    E = np.abs(rng.standard_normal((10, 10)))
+    E = E + E.T
+    Sigma = np.eye(10)
+    Y, Z = la.state_matrix_and_majorant(A, Sigma, E)
+    assert np.array_equal(Y, la.solve_state_lyapunov(A, Sigma))
+    alone = la.congruence_majorant(A, E)
+    _, _, peak, _ = la._stein_sum(A, Sigma)
+    assert rel(Z, alone) <= la.MAX_DOUBLINGS * em.gamma(2 * 10) * peak**2
+    assert np.linalg.eigvalsh(Z)[0] > 0  # a majorant of a positive diagonal right side
+
+
+def test_state_matrix_and_majorant_without_a_certificate():
+    A = np.diag([1.0 - 1e-10, 0.5])  # no doubling certificate: each solved by Bartels-Stewart, as alone
+    E = np.ones((2, 2))
+    Y, Z = la.state_matrix_and_majorant(A, np.eye(2), E)
+    assert np.array_equal(Y, la.solve_state_lyapunov(A, np.eye(2)))
+    assert np.array_equal(Z, la.congruence_majorant(A, E))
+
+
 @pytest.mark.parametrize("category", [RuntimeWarning, sla.LinAlgWarning])
 def test_bartels_stewart_warnings_become_not_stabilizing(monkeypatch, category):
     """Where scipy solves a perturbed equation and warns (found by the thorough property profile: "an
@@ -102,7 +128,7 @@ def test_doubling_refines_its_solution_on_a_non_normal_closed_loop():
             / la.EPS
         )
 
-    plain, _, growth = la._stein_sum(A.T, M)
+    plain, _, growth, _ = la._stein_sum(A.T, M)
     assert growth > la.STEIN_CHECK_GROWTH and residual_in_eps(plain) > 2 * la.STEIN_RESIDUAL_EPS
     X = la.solve_value_lyapunov(A, M)
     assert residual_in_eps(X) <= la.STEIN_RESIDUAL_EPS
