@@ -815,7 +815,8 @@ def solve_gare(game: LQGame) -> GARESolution:
 
 def gare_and_majorant(game: LQGame, majorant: bool = True) -> tuple[GARESolution, np.ndarray | None]:
     """:func:`solve_gare` and, with ``majorant``, the :func:`lqgame.linalg.congruence_majorant` ``Z`` of the
-    error of ``X`` (folded game; None without ``majorant`` or where the closed loop is not stable).
+    error of ``X`` (folded game; None without ``majorant``, or where its equation could not be solved: the
+    closed loop itself is certified Schur by the solve).
 
     ``|v' dX v| <= v' Z v`` to first order for the error ``dX`` that the rounding of the GARE's residual
     at ``X`` carries (:func:`value_residual_bound`): what :class:`lqgame.assumption.CurvatureRounding` reads.
