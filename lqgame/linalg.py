@@ -57,6 +57,7 @@ __all__ = [
     "stein_residual_bound",
     "congruence_majorant",
     "state_matrix_and_majorant",
+    "squared_state_matrix",
     "trace_rounding",
     "term_magnitude",
     "EPS",
@@ -643,10 +644,22 @@ def state_matrix_and_majorant(
     ``dual``), a third fewer products than its own solve. Where the doubling gives no certificate, each
     is solved as alone.
     """
-    D = _majorant_weights(E)
-    out = _stein_sum(A_cl, Sigma, dual=D)
+    out = squared_state_matrix(A_cl, Sigma, E)
     if out is None:
-        return solve_state_lyapunov(A_cl, Sigma), _majorant_by_bartels_stewart(A_cl, D)
+        return solve_state_lyapunov(A_cl, Sigma), _majorant_by_bartels_stewart(A_cl, _majorant_weights(E))
+    return out
+
+
+def squared_state_matrix(
+    A_cl: np.ndarray, Sigma: np.ndarray, E: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray | None] | None:
+    """``Y = A_cl Y A_cl' + Sigma`` and, with ``E``, :func:`congruence_majorant` ``(A_cl, E)``, by squarings
+    alone (:func:`_stein_sum`, ``Y`` residual-checked as in :func:`solve_state_lyapunov`); None where they
+    give no certificate that ``A_cl`` is Schur. A returned pair certifies it: ``||A_cl^(2^j)||_F < 1``.
+    """
+    out = _stein_sum(A_cl, Sigma, dual=None if E is None else _majorant_weights(E))
+    if out is None:
+        return None
     Y, _, growth, Z = out
     return _checked_sum(A_cl, Sigma, Y, growth), Z
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sla
@@ -35,6 +36,8 @@ from .linalg import (
     solve_general,
     solve_state_lyapunov,
     solve_symmetric,
+    spectral_radius,
+    squared_state_matrix,
     state_matrix_and_majorant,
     stein_residual_bound,
     symmetric_eig_extremes,
@@ -566,8 +569,15 @@ class GARESolution:
         ``Y*``, state matrix of the closed loop.
     value : float
         ``Tr(X* Sigma)``.
+    closed_loop : (n, n) ndarray
+        ``A - B1 K* - B2 L*`` (with a discount ``b``: ``sqrt(b) (A - B1 K* - B2 L*)``, the folded game's),
+        certified Schur by the solve.
     closed_loop_eigenvalues : (n,) complex ndarray
+        Eigenvalues of ``closed_loop``.
     spectral_radius : float
+        Their largest modulus (below 1). This and ``closed_loop_eigenvalues`` are computed on first
+        access and cached: the solve certifies stability by the squarings that sum ``Y`` and needs no
+        eigenvalue decomposition.
     residual : float
         Relative GARE residual ``||Res(X*)||_F / (||Q|| + ||A'X*A|| + ||X*||)``.
     floor : float or None
@@ -585,13 +595,20 @@ class GARESolution:
     L: np.ndarray
     Y: np.ndarray
     value: float
-    closed_loop_eigenvalues: np.ndarray
-    spectral_radius: float
+    closed_loop: np.ndarray
     residual: float
     floor: float | None = None
 
     #: the sign convention of ``K`` and ``L`` (the conventions page)
     convention = GAME_CONVENTION
+
+    @cached_property
+    def closed_loop_eigenvalues(self) -> np.ndarray:
+        return eigenvalues(self.closed_loop)
+
+    @cached_property
+    def spectral_radius(self) -> float:
+        return float(np.max(np.abs(self.closed_loop_eigenvalues)))
 
     @property
     def K_hinf(self) -> np.ndarray:
@@ -855,20 +872,16 @@ def _gare(game: LQGame, majorant: bool) -> tuple[GARESolution, np.ndarray | None
         if X0 is None:
             continue
         try:
-            out = _refine_gare(game, B, R, X0)
+            out = _refine_gare(game, B, R, X0, majorant)
             break
         except _RefinementFailed:
             out = None  # the next candidate, then scipy's direct solver decides (and words the error)
     if out is None:
         try:
-            out = _refine_gare(game, B, R, scipy_dare(game.A, B, game.Q, R))
+            out = _refine_gare(game, B, R, scipy_dare(game.A, B, game.Q, R), majorant)
         except (np.linalg.LinAlgError, ValueError, _RefinementFailed) as exc:
             raise _no_solution(game, str(exc)) from None
-    X, KL, A_cl, eig, rho, residual, floor = out
-    if majorant:
-        Y, Z = state_matrix_and_majorant(A_cl, game.Sigma, value_residual_bound(game, X, KL)[1])
-    else:
-        Y, Z = solve_state_lyapunov(A_cl, game.Sigma), None
+    X, KL, A_cl, Y, Z, residual, floor = out
     m1 = game.m1
     sol = GARESolution(
         X=X,
@@ -876,18 +889,18 @@ def _gare(game: LQGame, majorant: bool) -> tuple[GARESolution, np.ndarray | None
         L=KL[m1:],
         Y=Y,
         value=float(np.sum(X * game.Sigma)),
-        closed_loop_eigenvalues=eig,
-        spectral_radius=rho,
+        closed_loop=A_cl,
         residual=residual,
         floor=floor,
     )
     return sol, Z
 
 
-def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
+def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray, majorant: bool):
     """Newton refinement of a direct GARE solution ``X0`` and the acceptance checks of :func:`solve_gare`.
 
-    Returns ``(X, KL, A_cl, eigenvalues, rho, residual, floor)``; raises :class:`_RefinementFailed`.
+    Returns ``(X, KL, A_cl, Y, Z, residual, floor)`` (:func:`_state_and_majorant`'s ``Y`` and ``Z``);
+    raises :class:`_RefinementFailed`.
     """
     m1 = game.m1
 
@@ -921,11 +934,33 @@ def _refine_gare(game: LQGame, B: np.ndarray, R: np.ndarray, X0: np.ndarray):
     except (np.linalg.LinAlgError, ValueError, NotStabilizingError) as exc:
         raise _RefinementFailed(str(exc)) from None
     A_cl = game.A - B @ KL
-    eig = eigenvalues(A_cl)
-    rho = float(np.max(np.abs(eig)))
     residual = _gare_residual(game, B, R, X)
-    if not (rho < 1.0 and np.all(np.isfinite(KL)) and _accepted(game, B, R, X, KL, residual, floor)):
-        raise _RefinementFailed(
-            f"the best candidate has relative residual {residual:.3g} and spectral radius {rho:.6g}"
-        )
-    return X, KL, A_cl, eig, rho, residual, floor
+    if not (np.all(np.isfinite(KL)) and _accepted(game, B, R, X, KL, residual, floor)):
+        raise _rejected(residual, A_cl)
+    Y, Z = _state_and_majorant(game, X, KL, A_cl, residual, majorant)
+    return X, KL, A_cl, Y, Z, residual, floor
+
+
+def _rejected(residual: float, A_cl: np.ndarray) -> _RefinementFailed:
+    """Why a refined GARE candidate with closed loop ``A_cl`` was rejected."""
+    rho = spectral_radius(A_cl)
+    why = f"the best candidate has relative residual {residual:.3g} and spectral radius {rho:.6g}"
+    return _RefinementFailed(why)
+
+
+def _state_and_majorant(
+    game: LQGame, X: np.ndarray, KL: np.ndarray, A_cl: np.ndarray, residual: float, majorant: bool
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """``Y = A_cl Y A_cl' + Sigma`` and, with ``majorant``, the error majorant of :func:`gare_and_majorant`,
+    once ``A_cl`` is certified Schur: by the squarings that sum ``Y``
+    (:func:`lqgame.linalg.squared_state_matrix`), or by its eigenvalues where they give no certificate;
+    :class:`_RefinementFailed` where it is not Schur."""
+    E = value_residual_bound(game, X, KL)[1] if majorant else None
+    out = squared_state_matrix(A_cl, game.Sigma, E)
+    if out is not None:
+        return out
+    if not spectral_radius(A_cl) < 1.0:
+        raise _rejected(residual, A_cl)
+    if majorant:
+        return state_matrix_and_majorant(A_cl, game.Sigma, E)
+    return solve_state_lyapunov(A_cl, game.Sigma), None

@@ -185,6 +185,49 @@ def test_a_run_certified_by_squaring_still_reports_its_spectra():
         assert it.closed_loop_eigenvalues.shape == (game.n,) and it.spectral_radius < 1.0
 
 
+def test_squared_state_matrix_is_the_certified_branch():
+    rng = np.random.default_rng(9)
+    A = _stable(rng, 8, 0.9, nonnormal=0.3)
+    E = np.abs(rng.standard_normal((8, 8)))
+    E = E + E.T
+    Y, Z = la.squared_state_matrix(A, np.eye(8), E)
+    assert np.array_equal(Y, la.solve_state_lyapunov(A, np.eye(8)))
+    assert all(np.array_equal(a, b) for a, b in zip((Y, Z), la.state_matrix_and_majorant(A, np.eye(8), E)))
+    assert la.squared_state_matrix(A, np.eye(8))[1] is None
+    assert la.squared_state_matrix(np.diag([1.0 - 1e-10, 0.5]), np.eye(2)) is None  # no certificate
+    assert la.squared_state_matrix(np.diag([1.5, 0.5]), np.eye(2)) is None  # not Schur
+
+
+def test_gare_spectrum_is_computed_when_read():
+    """The solve certifies the closed loop Schur by the squarings that sum ``Y``; its eigenvalues are those
+    of ``closed_loop``, computed on first access and kept."""
+    g = random_game(5, 9, 2, 2)
+    sol = lqgame.solve_gare(g)
+    assert "closed_loop_eigenvalues" not in sol.__dict__  # no eigenvalue decomposition in the solve
+    B = np.hstack([g.B1, g.B2])
+    assert np.array_equal(sol.closed_loop, g.A - B @ np.vstack([sol.K, sol.L]))
+    assert np.array_equal(sol.closed_loop_eigenvalues, la.eigenvalues(sol.closed_loop))
+    assert sol.closed_loop_eigenvalues is sol.closed_loop_eigenvalues
+    assert sol.spectral_radius == float(np.max(np.abs(sol.closed_loop_eigenvalues))) < 1.0
+
+
+def test_gare_without_a_squaring_certificate_decides_by_the_eigenvalues(monkeypatch):
+    """Where the squarings give no certificate the eigenvalues decide, and ``Y`` and the majorant are
+    solved as without the shared squarings: the same matrices."""
+    g = random_game(6, 7, 2, 1)
+    direct, Z_direct = ric.gare_and_majorant(g)
+    monkeypatch.setattr(ric, "squared_state_matrix", lambda *args: None)
+    alone, Z_alone = ric.gare_and_majorant(g)
+    assert np.array_equal(alone.X, direct.X) and np.array_equal(alone.Y, direct.Y)
+    assert np.array_equal(Z_alone, Z_direct) and alone.spectral_radius == direct.spectral_radius
+    assert np.array_equal(lqgame.solve_gare(g).Y, direct.Y)
+    calls = []
+    monkeypatch.setattr(ric, "spectral_radius", lambda A: calls.append(A) or 1.0)  # "not Schur"
+    with pytest.raises(lqgame.AssumptionError):
+        ric.gare_and_majorant(g)
+    assert calls  # every candidate was judged by its eigenvalues, and rejected
+
+
 @pytest.mark.parametrize("kind", ["nash", "a1-only", "a2-only"])
 def test_doubling_dare_matches_scipy_on_the_gare(kind):
     g = random_game(2, 15, 3, 2, assumption=kind)
