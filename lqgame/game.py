@@ -34,7 +34,7 @@ import numpy as np
 
 from . import validation
 from .errors import InvalidGameError, InvalidOptionError, count_of
-from .linalg import EPS, readonly
+from .linalg import EPS, readonly, symmetric_eig_extremes
 from .validation import describe, non_real_entry
 
 __all__ = [
@@ -335,6 +335,12 @@ class LQGame:
             discount=1.0,
         )
         return folded, F1, F2
+
+    @cached_property
+    def _R1_norm(self) -> float:
+        """``||R1||_2``, the largest eigenvalue of the positive definite ``R1`` (computed once: the follower's
+        curvature test reads it at every solve)."""
+        return symmetric_eig_extremes(self.R1)[1]
 
     def folded_policy(self, player: str, P: np.ndarray) -> np.ndarray:
         """A policy of ``player`` (``"K"`` or ``"L"``) in the folded game's coordinates.

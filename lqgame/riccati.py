@@ -40,7 +40,6 @@ from .linalg import (
     squared_state_matrix,
     state_matrix_and_majorant,
     stein_residual_bound,
-    symmetric_eig_extremes,
     symmetrize,
     term_magnitude,
     try_value_lyapunov,
@@ -395,7 +394,7 @@ class _FollowerProblem:
         self.game, self.L = game, L
         self.A_L = game.A - game.B2 @ L
         self.Qt = symmetrize(game.Q - L.T @ game.R2 @ L)
-        self.R1_norm = symmetric_eig_extremes(game.R1)[1]  # ||R1||_2 (R1 is positive definite)
+        self.R1_norm = game._R1_norm
 
 
 def _gain_of(problem: _FollowerProblem, X0: np.ndarray) -> np.ndarray:
@@ -431,7 +430,9 @@ def _hewer_step(problem: _FollowerProblem, K: np.ndarray) -> tuple[np.ndarray, n
     if E.shape[0] == 1:  # one input: no eigenvalue decomposition needed
         E_min, BXB_norm = float(E[0, 0]), abs(float(BXB[0, 0]))
     else:  # and ||B1'XB1||_2 of the symmetric m1 x m1 matrix, both spectra from one LAPACK call
-        spectra = np.linalg.eigvalsh(np.stack((E, BXB)))
+        pair = np.empty((2, *E.shape))  # the stack np.stack builds, without its checks
+        pair[0], pair[1] = E, BXB
+        spectra = np.linalg.eigvalsh(pair)
         E_min, BXB_norm = float(spectra[0, 0]), float(np.max(np.abs(spectra[1])))
     if not E_min > 1e3 * EPS * (problem.R1_norm + BXB_norm):
         raise NotStabilizingError(
