@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/side_by_side.py BEFORE AFTER [--configurations default,qn-exact,...] [--max-n 60]
-        [--rounds 12] [--target 0.03] [--cpu 1] [--out side-by-side.json]
+        [--min-n 1] [--rounds 12] [--target 0.03] [--cpu 1] [--out side-by-side.json]
 
 ``BEFORE`` and ``AFTER`` are checkouts (``git worktree add`` makes one); each is run by its own ``.venv``'s
 Python where it has one, else by this one, and imports its own ``lqgame`` and its own
@@ -22,8 +22,8 @@ same on ``scipy-dare``, which is the same code in both, is the control: its dist
 method cannot resolve.
 
 The games are ``make bench``'s (:mod:`tests.benchmarks.hgames`, COMPleib's H-infinity games at 1.1 and
-2 ``gamma*``) up to ``--max-n`` states, built once by AFTER's code in this process and handed to both
-workers as matrices, so both solve the same numbers.
+2 ``gamma*``) with ``--min-n`` to ``--max-n`` states, built once by AFTER's code in this process and
+handed to both workers as matrices, so both solve the same numbers.
 """
 
 from __future__ import annotations
@@ -120,15 +120,15 @@ class Worker:
         self.process.wait()
 
 
-def benchmark_games(max_n: int) -> list[tuple[str, dict]]:
-    """``make bench``'s games with at most ``max_n`` states, as ``(name-factor, fields)``."""
+def benchmark_games(max_n: int, min_n: int = 1) -> list[tuple[str, dict]]:
+    """``make bench``'s games with ``min_n`` to ``max_n`` states, as ``(name-factor, fields)``."""
     sys.path.insert(0, str(ROOT))
     from lqgame import systems
     from tests.benchmarks.hgames import FACTORS, benchmark_systems, gamma_star, hinf_game
 
     out = []
     for name in benchmark_systems():
-        if systems.load(name).A.shape[0] > max_n:
+        if not min_n <= systems.load(name).A.shape[0] <= max_n:
             continue  # its level is not checked either
         for factor in FACTORS:
             game = hinf_game(name, factor * gamma_star(name))
@@ -196,6 +196,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("before", type=Path)
     p.add_argument("after", type=Path)
     p.add_argument("--configurations", default=",".join(CONFIGURATIONS))
+    p.add_argument("--min-n", type=int, default=1)
     p.add_argument("--max-n", type=int, default=60)
     p.add_argument("--rounds", type=int, default=12)
     p.add_argument("--target", type=float, default=0.03, help="seconds of CPU time per measurement")
@@ -211,7 +212,9 @@ def main(argv: list[str] | None = None) -> None:
         if not (tree / "lqgame" / "__init__.py").exists():
             p.error(f"{tree} is not a checkout of lqgame (no lqgame/__init__.py)")
     start = time.time()
-    games = benchmark_games(a.max_n)
+    games = benchmark_games(a.max_n, a.min_n)
+    if not games:
+        p.error(f"no benchmark game has {a.min_n} to {a.max_n} states")
     with tempfile.NamedTemporaryFile(suffix=".pkl", delete=False) as fh:
         pickle.dump(games, fh)
     try:
@@ -231,6 +234,7 @@ def main(argv: list[str] | None = None) -> None:
         "cpu": a.cpu,
         "rounds": a.rounds,
         "target_s": a.target,
+        "min_n": a.min_n,
         "max_n": a.max_n,
         "minutes": (time.time() - start) / 60,
         "summary": summary(results),
