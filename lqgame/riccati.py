@@ -388,13 +388,12 @@ def _follower_riccati(
 
 
 class _FollowerProblem:
-    """Player 1's problem at a fixed ``L``: ``A_L = A - B2 L``, the state cost ``Q - L'R2L``, ``||R1||_2``."""
+    """Player 1's problem at a fixed ``L``: ``A_L = A - B2 L`` and the state cost ``Q - L'R2L``."""
 
     def __init__(self, game: LQGame, L: np.ndarray):
         self.game, self.L = game, L
         self.A_L = game.A - game.B2 @ L
         self.Qt = symmetrize(game.Q - L.T @ game.R2 @ L)
-        self.R1_norm = game._R1_norm
 
 
 def _gain_of(problem: _FollowerProblem, X0: np.ndarray) -> np.ndarray:
@@ -434,7 +433,7 @@ def _hewer_step(problem: _FollowerProblem, K: np.ndarray) -> tuple[np.ndarray, n
         pair[0], pair[1] = E, BXB
         spectra = np.linalg.eigvalsh(pair)
         E_min, BXB_norm = float(spectra[0, 0]), float(np.max(np.abs(spectra[1])))
-    if not E_min > 1e3 * EPS * (problem.R1_norm + BXB_norm):
+    if not E_min > 1e3 * EPS * (game._R1_norm + BXB_norm):
         raise NotStabilizingError(
             "{curvature} is not positive definite at an iterate of the refinement, so neither at the "
             "maximal solution (the iterates decrease to it) (smallest eigenvalue {E_min:.6g}): {objective} "
